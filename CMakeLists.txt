@@ -31,6 +31,8 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
+# LibTorch (nn/ only); found here so its imported targets are visible to every module linking nn.
+find_package(Torch REQUIRED)
 
 if(EYELEVEL_BUILD_TESTS)
   enable_testing()
@@ -44,7 +46,7 @@ endif()
 include(cmake/EyelevelModule.cmake)
 
 # Modules in layering order (DESIGN.md): each folder only includes the ones above it.
-foreach(module util geometry image metrics synth render pipeline tools)
+foreach(module util geometry image metrics synth nn inpaint ldi render pipeline tools)
   add_subdirectory(src/eyelevel/${module})
 endforeach()
 add_subdirectory(examples)

@@ -21,6 +21,7 @@ packages=(
   libgtest-dev
   libgmock-dev
   libbenchmark-dev
+  libtorch-dev        # LibTorch 1.13 (CPU): the learned inpainter (nn/)
 )
 
 missing=()

@@ -1,10 +1,14 @@
 #include "eyelevel/pipeline/adapt.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include "eyelevel/geometry/sphere.h"
 #include "eyelevel/image/resample.h"
+#include "eyelevel/ldi/ldi_io.h"
+#include "eyelevel/render/ldi_render.h"
 #include "eyelevel/util/fs.h"
 #include "eyelevel/util/log.h"
 #include "eyelevel/util/timer.h"
@@ -26,8 +30,9 @@ void CheckColorExtension(const fs::path& path, const std::string& what) {
 }  // namespace
 
 AdaptMethod ParseAdaptMethod(const std::string& name) {
+  if (name == "ldi") return AdaptMethod::kLdi;
   if (name == "parallax") return AdaptMethod::kParallax;
-  throw Error("unknown method '" + name + "' (available: parallax)");
+  throw Error("unknown method '" + name + "' (available: ldi, parallax)");
 }
 
 void AdaptOptions::Check() const {
@@ -54,6 +59,10 @@ void AdaptOptions::Check() const {
     throw Error(depth_out.string() + ": depth output must be an .exr file");
   }
   for (const PerspectiveCamera& camera : perspectives) camera.Check();
+  if (method == AdaptMethod::kParallax && (!ldi_out.empty() || !labels.empty())) {
+    throw Error("--labels and --ldi-out need --method ldi");
+  }
+  ldi.Check();
 }
 
 double ResolveShift(std::optional<double> shift_m, std::optional<double> capture_height_m,
@@ -126,11 +135,52 @@ std::optional<double> VerticalClearance(const DepthMap& depth, double shift_m) {
   return clearance;
 }
 
+LabelMap LoadAdaptLabels(const fs::path& labels, int width, int height) {
+  if (labels.empty()) return {};
+  CheckInputFile(labels, "label map");
+  LabelMap map = ReadLabels(labels);
+  if (map.width() != width || map.height() != height) {
+    if (map.width() != 2 * map.height()) {
+      throw Error(labels.string() + ": label map is " + SizeText(map.width(), map.height()) +
+                  " but the panorama is " + SizeText(width, height));
+    }
+    map = ResizeNearest(map, width, height);
+  }
+  return map;
+}
+
+void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const ViewOutputs& outputs,
+                      std::vector<fs::path>* written) {
+  ScopedTimer timer("write outputs");
+  const int w = outputs.width > 0 ? outputs.width : view.color.width();
+  const int h = outputs.height > 0 ? outputs.height : view.color.height();
+  const bool resize = w != view.color.width() || h != view.color.height();
+  const ImageF color = resize ? ResizeEquirect(view.color, w, h) : view.color;
+  WriteColor(outputs.output, {color, encoding}, false, outputs.jpeg_quality);
+  written->push_back(outputs.output);
+  if (!outputs.hole_mask_out.empty()) {
+    WriteMask(outputs.hole_mask_out, resize ? ResizeNearest(view.hole_mask, w, h) : view.hole_mask);
+    written->push_back(outputs.hole_mask_out);
+  }
+  if (!outputs.depth_out.empty()) {
+    WriteDepth(outputs.depth_out, resize ? ResizeDepth(view.depth, w, h) : view.depth);
+    written->push_back(outputs.depth_out);
+  }
+  for (const PerspectiveCamera& camera : outputs.perspectives) {
+    const fs::path path = PerspectiveOutputPath(outputs.output, camera);
+    // Perspective views sample the full-resolution render.
+    WriteColor(path, {EquirectToPerspective(view.color, camera), encoding}, false,
+               outputs.jpeg_quality);
+    written->push_back(path);
+  }
+}
+
 AdaptReport RunAdapt(const AdaptOptions& options) {
   ScopedTimer total("adapt");
   options.Check();
   CheckInputFile(options.input, "input panorama");
   CheckInputFile(options.depth, "depth map");
+  if (!options.labels.empty()) CheckInputFile(options.labels, "label map");
   std::vector<fs::path> outputs = {options.output};
   if (!options.hole_mask_out.empty()) outputs.push_back(options.hole_mask_out);
   if (!options.depth_out.empty()) outputs.push_back(options.depth_out);
@@ -156,39 +206,60 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
         options.shift_m, options.shift_m > 0 ? "above" : "below", *clearance);
   }
 
-  ParallaxOptions parallax;
-  parallax.shift_m = options.shift_m;
-  parallax.max_depth_slope = options.max_depth_slope;
-  parallax.output_width = options.width;
-  parallax.output_height = options.height;
-  ParallaxResult result = [&] {
-    ScopedTimer timer("render (parallax)");
-    return RenderParallax(inputs.color.rgb, inputs.depth, parallax);
-  }();
-
   AdaptReport report;
-  size_t holes = 0;
-  for (uint8_t m : result.hole_mask.values()) holes += m;
-  report.hole_fraction =
-      static_cast<double>(holes) / std::max<size_t>(1, result.hole_mask.num_pixels());
+  AdaptedView view;
+  if (options.method == AdaptMethod::kParallax) {
+    ParallaxOptions parallax;
+    parallax.shift_m = options.shift_m;
+    parallax.max_depth_slope = options.max_depth_slope;
+    parallax.output_width = options.width;
+    parallax.output_height = options.height;
+    ScopedTimer timer("render (parallax)");
+    ParallaxResult result = RenderParallax(inputs.color.rgb, inputs.depth, parallax);
+    view = {std::move(result.color), std::move(result.depth), std::move(result.hole_mask)};
+  } else {
+    inputs.labels =
+        LoadAdaptLabels(options.labels, inputs.color.rgb.width(), inputs.color.rgb.height());
+    InpainterOptions inpainter_options;
+    inpainter_options.models_dir = options.models_dir;
+    const std::unique_ptr<Inpainter> inpainter =
+        MakeInpainter(options.inpainter, inpainter_options);
+    LdiBuildOptions build = options.ldi;
+    build.max_shift_m = std::max(build.max_shift_m, std::abs(options.shift_m));
+    LdiBuildStats stats;
+    const Ldi ldi = [&] {
+      ScopedTimer timer("build LDI (" + std::string(inpainter->name()) + ")");
+      return BuildLdi(inputs.color, inputs.depth, inputs.labels.empty() ? nullptr : &inputs.labels,
+                      nullptr, *inpainter, build, &stats);
+    }();
+    spdlog::info("LDI: {} depth edges, {} inpainted regions, {} hidden samples in {} layers",
+                 stats.edges, stats.regions, stats.inpainted_samples, ldi.num_layers());
+    if (!options.ldi_out.empty()) {
+      LdiMetadata meta;
+      meta.source = options.input.string();
+      meta.inpainter = std::string(inpainter->name());
+      meta.max_shift_m = build.max_shift_m;
+      SaveLdi(options.ldi_out, ldi, meta);
+      report.written.push_back(options.ldi_out);
+    }
+    LdiRenderOptions render;
+    render.shift_m = options.shift_m;
+    ScopedTimer timer("render (ldi)");
+    LdiRenderResult result = RenderLdi(ldi, render);
+    view = {std::move(result.color), std::move(result.depth), std::move(result.hole_mask)};
+  }
 
-  ScopedTimer write_timer("write outputs");
-  WriteColor(options.output, {result.color, inputs.color.encoding}, false, options.jpeg_quality);
-  report.written.push_back(options.output);
-  if (!options.hole_mask_out.empty()) {
-    WriteMask(options.hole_mask_out, result.hole_mask);
-    report.written.push_back(options.hole_mask_out);
-  }
-  if (!options.depth_out.empty()) {
-    WriteDepth(options.depth_out, result.depth);
-    report.written.push_back(options.depth_out);
-  }
-  for (const PerspectiveCamera& camera : options.perspectives) {
-    const fs::path path = PerspectiveOutputPath(options.output, camera);
-    WriteColor(path, {EquirectToPerspective(result.color, camera), inputs.color.encoding}, false,
-               options.jpeg_quality);
-    report.written.push_back(path);
-  }
+  size_t holes = 0;
+  for (uint8_t m : view.hole_mask.values()) holes += m;
+  report.hole_fraction =
+      static_cast<double>(holes) / std::max<size_t>(1, view.hole_mask.num_pixels());
+
+  ViewOutputs outputs_spec{options.output,        options.width,     options.height,
+                           options.hole_mask_out, options.depth_out, options.perspectives,
+                           options.jpeg_quality};
+  std::vector<fs::path> written;
+  WriteAdaptedView(view, inputs.color.encoding, outputs_spec, &written);
+  report.written.insert(report.written.begin(), written.begin(), written.end());
   report.seconds = total.Seconds();
   return report;
 }

@@ -8,15 +8,18 @@
 
 #include "eyelevel/geometry/perspective.h"
 #include "eyelevel/image/io.h"
+#include "eyelevel/inpaint/inpainter.h"
+#include "eyelevel/ldi/builder.h"
 #include "eyelevel/render/parallax.h"
 
 namespace eyelevel {
 
 enum class AdaptMethod {
+  kLdi,       // Layered depth image with inpainted hidden layers (paper Sec. 4.2; the default).
   kParallax,  // Grid mesh + interpolation of the disoccluded holes (the paper's baseline).
 };
 
-// Parses "parallax" (throws Error on other names, listing the valid ones).
+// Parses "ldi" or "parallax" (throws Error on other names, listing the valid ones).
 AdaptMethod ParseAdaptMethod(const std::string& name);
 
 struct AdaptOptions {
@@ -25,8 +28,13 @@ struct AdaptOptions {
   std::filesystem::path depth;   // Radial depth map of the input (required for now).
   DepthReadOptions depth_read;   // How integer depth files convert to metres.
   double shift_m = 0.0;          // Eye shift dy in metres, positive = up.
-  AdaptMethod method = AdaptMethod::kParallax;
-  double max_depth_slope = 20.0;  // Discontinuity threshold, see ParallaxOptions.
+  AdaptMethod method = AdaptMethod::kLdi;
+  std::filesystem::path labels;  // Optional semantic labels (uint8 PNG) guiding the LDI's edges.
+  InpainterKind inpainter = InpainterKind::kLearned;  // How the LDI fills hidden regions.
+  std::string models_dir;         // Learned inpainter weights; empty = the shipped models/.
+  LdiBuildOptions ldi;            // LDI construction (max_shift_m grows to cover the shift).
+  std::filesystem::path ldi_out;  // Optional: also save the built LDI folder here.
+  double max_depth_slope = 20.0;  // Parallax discontinuity threshold, see ParallaxOptions.
   int width = 0;                  // Output panorama size; 0 x 0 = the input size.
   int height = 0;
   std::filesystem::path hole_mask_out;  // Optional: PNG, 255 where the shift disoccluded.
@@ -61,8 +69,33 @@ std::filesystem::path PerspectiveOutputPath(const std::filesystem::path& output,
 // Loaded and validated inputs of one adapt run (exposed for tests and benchmarks).
 struct AdaptInputs {
   ColorImage color;
-  DepthMap depth;  // Resampled to the colour size when needed.
+  DepthMap depth;   // Resampled to the colour size when needed.
+  LabelMap labels;  // Empty unless a labels file was given (resampled by nearest neighbour).
 };
+
+// Reads optional semantic labels for a panorama of size w x h (empty path = none); a 2:1 map of
+// another size is resampled by nearest neighbour.
+LabelMap LoadAdaptLabels(const std::filesystem::path& labels, int width, int height);
+
+// A rendered view and the files it goes to: the panorama at `output` (resized to width x
+// height when non-zero), optional hole mask and depth, and perspective views next to it.
+struct AdaptedView {
+  ImageF color;
+  DepthMap depth;
+  ImageU8 hole_mask;
+};
+struct ViewOutputs {
+  std::filesystem::path output;
+  int width = 0;
+  int height = 0;
+  std::filesystem::path hole_mask_out;
+  std::filesystem::path depth_out;
+  std::vector<PerspectiveCamera> perspectives;
+  int jpeg_quality = 95;
+};
+// Writes `view` (colour in `encoding`) to the outputs, atomically; appends the paths written.
+void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const ViewOutputs& outputs,
+                      std::vector<std::filesystem::path>* written);
 
 // Reads and validates the panorama and its depth map (2:1, matching aspect, some valid depth).
 AdaptInputs LoadAdaptInputs(const std::filesystem::path& input, const std::filesystem::path& depth,

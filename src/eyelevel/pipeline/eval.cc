@@ -151,6 +151,9 @@ EvalResult RunEval(const EvalOptions& options) {
         ConvertEncoding(ReadColor(capture_dir / "rgb.png"), ColorEncoding::kSrgb).rgb;
     const DepthMap depth = ReadDepth(capture_dir / "depth.exr");
     const LabelMap labels = ReadLabels(capture_dir / "labels.png");
+    const ImageU16 instances = fs::exists(capture_dir / "instances.png")
+                                   ? ReadInstances(capture_dir / "instances.png")
+                                   : ImageU16();
     for (double shift : options.shifts_m) {
       const auto target_view = scene.View(shift);
       if (!target_view) {
@@ -168,7 +171,7 @@ EvalResult RunEval(const EvalOptions& options) {
       size_t num_disoccluded = 0;
       for (uint8_t m : disoccluded.values()) num_disoccluded += m;
       const MetricMask mask{num_disoccluded > 0 ? &disoccluded : nullptr};
-      const MethodInput input{&rgb, &depth, &labels, shift};
+      const MethodInput input{&rgb, &depth, &labels, &instances, shift};
       for (size_t m = 0; m < methods.size(); ++m) {
         ImageF out = methods[m](input);
         for (float& v : out.values()) v = std::clamp(v, 0.0f, 1.0f);

@@ -16,7 +16,8 @@ struct AdaptArgs {
   std::optional<double> shift_m, capture_height_m, eye_height_m;
   std::string depth_units = "mm";
   std::optional<double> depth_scale;
-  std::string method = "parallax";
+  std::string method = "ldi";
+  std::string inpaint = "learned";
   std::vector<std::string> perspectives;
   std::string size;
 };
@@ -53,11 +54,25 @@ void RegisterAdaptCommand(CLI::App& app) {
                   "Metres per depth unit; overrides --depth-units (also scales float files)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--method", args->method,
-                  "Rendering method: parallax (mesh + hole interpolation)")
+                  "Rendering method: ldi (layered depth image with inpainted hidden layers) or "
+                  "parallax (mesh + hole interpolation, the paper's baseline)")
       ->capture_default_str();
-  cmd->add_option("--max-depth-slope", o.max_depth_slope,
-                  "Discontinuity threshold: neighbours whose relative depth change per radian "
-                  "exceeds this are disconnected (tan of the surface's angle to the ray)")
+  cmd->add_option("--inpaint", args->inpaint,
+                  "LDI inpainter: learned (partial-conv U-Nets), exemplar (PatchMatch) or "
+                  "diffusion (Telea)")
+      ->capture_default_str();
+  cmd->add_option("--labels", o.labels,
+                  "Semantic labels (uint8 PNG, DESIGN.md classes) guiding the LDI's depth edges");
+  cmd->add_option("--models", o.models_dir,
+                  "Folder with the learned inpainter's weights (default: the shipped models/)");
+  cmd->add_option("--ldi-out", o.ldi_out,
+                  "Also save the built LDI folder (render more heights with `eyelevel ldi "
+                  "render`)");
+  AddAdaptLdiOptions(cmd, o.ldi);
+  cmd->add_option(
+         "--max-depth-slope", o.max_depth_slope,
+         "Parallax discontinuity threshold: neighbours whose relative depth change per radian "
+         "exceeds this are disconnected (tan of the surface's angle to the ray)")
       ->capture_default_str();
   cmd->add_option("--size", args->size, "Output panorama size WxH (2:1; default: the input size)");
   cmd->add_option("--hole-mask-out", o.hole_mask_out,
@@ -73,6 +88,7 @@ void RegisterAdaptCommand(CLI::App& app) {
     AdaptOptions& opt = args->options;
     opt.shift_m = ResolveShift(args->shift_m, args->capture_height_m, args->eye_height_m);
     opt.method = ParseAdaptMethod(args->method);
+    opt.inpainter = ParseInpainterKind(args->inpaint);
     opt.depth_read.units = ParseDepthUnits(args->depth_units);
     opt.depth_read.scale = args->depth_scale;
     if (!args->size.empty()) {

@@ -250,9 +250,12 @@ TEST_F(CliTest, HelpDocumentsEveryOption) {
   const RunResult r = RunEyelevel("adapt --help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* option :
-       {"--output", "--shift-m", "--capture-height-m", "--eye-height-m", "--depth", "--depth-units",
-        "--depth-scale", "--method", "--max-depth-slope", "--size", "--hole-mask-out",
-        "--depth-out", "--perspective", "--jpeg-quality"}) {
+       {"--output",          "--shift-m",      "--capture-height-m", "--eye-height-m",
+        "--depth",           "--depth-units",  "--depth-scale",      "--method",
+        "--max-depth-slope", "--size",         "--hole-mask-out",    "--depth-out",
+        "--perspective",     "--jpeg-quality", "--inpaint",          "--labels",
+        "--models",          "--ldi-out",      "--max-shift-m",      "--edge-disparity-jump",
+        "--min-edge-px"}) {
     EXPECT_NE(r.output.find(option), std::string::npos) << option;
   }
   const RunResult top = RunEyelevel("--help");
@@ -265,19 +268,82 @@ TEST_F(CliTest, ReducedBenchSetSynthesizesAndEvaluates) {
   const RunResult synth =
       RunEyelevel("synth --preset bench --count 1 --size 256x128 -o " + Path("bench"));
   ASSERT_EQ(synth.exit_code, 0) << synth.output;
-  const RunResult eval =
-      RunEyelevel("eval " + Path("bench") +
-                  " --shift-m -0.25,0.25 --methods identity,parallax -o " + Path("report"));
+  const RunResult eval = RunEyelevel(
+      "eval " + Path("bench") +
+      " --shift-m -0.25,0.25 --methods identity,parallax,ldi-diffusion -o " + Path("report"));
   ASSERT_EQ(eval.exit_code, 0) << eval.output;
   std::ifstream md(Path("report") + "/report.md");
   const std::string text((std::istreambuf_iterator<char>(md)), {});
   for (const char* family : {"room", "corridor", "park", "street"}) {
     EXPECT_NE(text.find(std::string("| ") + family + " | parallax |"), std::string::npos) << text;
+    EXPECT_NE(text.find(std::string("| ") + family + " | ldi-diffusion |"), std::string::npos);
   }
   const RunResult bad =
       RunEyelevel("eval " + Path("bench") + " --depth estimated -o " + Path("r2"));
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_NE(bad.output.find("not built yet"), std::string::npos) << bad.output;
+}
+
+TEST_F(CliTest, LdiBuildOnceRenderMany) {
+  // Built with the fast inpainter; the learned one is covered by the adapt tests.
+  const RunResult build =
+      RunEyelevel("ldi build " + Path("pano.png") + " --depth " + Path("depth.exr") +
+                  " --inpaint diffusion --capture-height-m 1.4 -o " + Path("scene.ldi"));
+  ASSERT_EQ(build.exit_code, 0) << build.output;
+  EXPECT_TRUE(fs::is_regular_file(Path("scene.ldi") + "/manifest.json"));
+  EXPECT_TRUE(fs::is_regular_file(Path("scene.ldi") + "/layer0_links.png"));
+
+  const RunResult one = RunEyelevel("ldi render " + Path("scene.ldi") + " --eye-height-m 1.65 -o " +
+                                    Path("up.png") + " --perspective 0,-20,90,64x48");
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  const ColorImage up = ReadColor(Path("up.png"));
+  EXPECT_EQ(up.rgb.width(), 128);
+  EXPECT_TRUE(fs::is_regular_file(Path("up_yaw0_pitch-20_hfov90.png")));
+
+  const RunResult sweep = RunEyelevel("ldi render " + Path("scene.ldi") +
+                                      " --sweep 1.41:1.45:0.01 -o " + Path("views"));
+  ASSERT_EQ(sweep.exit_code, 0) << sweep.output;
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(Path("views"))) names.insert(e.path().filename());
+  EXPECT_EQ(names, (std::set<std::string>{"eye_1410mm.png", "eye_1420mm.png", "eye_1430mm.png",
+                                          "eye_1440mm.png", "eye_1450mm.png"}));
+  // The same height twice gives the same image; another height a different one.
+  const ColorImage a = ReadColor(Path("views") + "/eye_1410mm.png");
+  const ColorImage b = ReadColor(Path("views") + "/eye_1450mm.png");
+  ASSERT_EQ(
+      RunEyelevel("ldi render " + Path("scene.ldi") + " --shift-m 0.05 -o " + Path("again.png"))
+          .exit_code,
+      0);
+  const ColorImage again = ReadColor(Path("again.png"));
+  EXPECT_EQ(again.rgb.values(), b.rgb.values());
+  EXPECT_NE(a.rgb.values(), b.rgb.values());
+}
+
+TEST_F(CliTest, LdiBadInputs) {
+  const RunResult missing =
+      RunEyelevel("ldi render " + Path("nothing.ldi") + " --shift-m 0.1 -o " + Path("x.png"));
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.output.find("not an LDI folder"), std::string::npos) << missing.output;
+  EXPECT_EQ(CountLines(missing.output), 1) << missing.output;
+  ASSERT_EQ(RunEyelevel("ldi build " + Path("pano.png") + " --depth " + Path("depth.exr") +
+                        " --inpaint diffusion -o " + Path("s.ldi"))
+                .exit_code,
+            0);
+  const RunResult no_height =
+      RunEyelevel("ldi render " + Path("s.ldi") + " --eye-height-m 1.6 -o " + Path("x.png"));
+  EXPECT_NE(no_height.exit_code, 0);
+  EXPECT_NE(no_height.output.find("capture height is unknown"), std::string::npos)
+      << no_height.output;
+  const RunResult bad_inpaint =
+      RunEyelevel("ldi build " + Path("pano.png") + " --depth " + Path("depth.exr") +
+                  " --inpaint magic -o " + Path("t.ldi"));
+  EXPECT_NE(bad_inpaint.exit_code, 0);
+  EXPECT_NE(bad_inpaint.output.find("learned"), std::string::npos) << bad_inpaint.output;
+  EXPECT_FALSE(fs::exists(Path("t.ldi")));
+  const RunResult bad_sweep =
+      RunEyelevel("ldi render " + Path("s.ldi") + " --sweep 1.9:1.4:0.01 -o " + Path("v"));
+  EXPECT_NE(bad_sweep.exit_code, 0);
+  EXPECT_NE(bad_sweep.output.find("FIRST <= LAST"), std::string::npos) << bad_sweep.output;
 }
 
 TEST_F(CliTest, UnknownSubcommandFails) {

@@ -1,0 +1,163 @@
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "eyelevel/pipeline/ldi_pipeline.h"
+#include "eyelevel/tools/commands.h"
+#include "eyelevel/tools/parse.h"
+#include "eyelevel/util/log.h"
+
+namespace eyelevel {
+namespace {
+
+struct LdiBuildArgs {
+  LdiBuildRunOptions options;
+  std::string depth_units = "mm";
+  std::optional<double> depth_scale;
+  std::string inpaint = "learned";
+};
+
+struct LdiRenderArgs {
+  LdiRenderRunOptions options;
+  std::string output;
+  std::string sweep;
+  std::string size;
+  std::vector<std::string> perspectives;
+};
+
+// Options shared by `adapt` and `ldi build` that shape the LDI.
+void AddLdiBuildOptions(CLI::App* cmd, LdiBuildOptions& o) {
+  cmd->add_option("--max-shift-m", o.max_shift_m,
+                  "Largest |eye shift| in metres the hidden layers are synthesized for")
+      ->capture_default_str();
+  cmd->add_option("--edge-disparity-jump", o.discontinuities.min_disparity_jump,
+                  "Depth edge test: relative disparity jump between neighbours (0.1 = the far "
+                  "side is 11% farther)")
+      ->capture_default_str();
+  cmd->add_option("--min-edge-px", o.discontinuities.min_edge_px,
+                  "Depth edges shorter than this many pixels are dropped")
+      ->capture_default_str();
+}
+
+void RegisterLdiBuild(CLI::App* ldi) {
+  auto args = std::make_shared<LdiBuildArgs>();
+  CLI::App* cmd = ldi->add_subcommand(
+      "build",
+      "Build the layered depth image of a panorama (hidden layers inpainted behind depth "
+      "edges) and save it as a folder.\n"
+      "Example: eyelevel ldi build pano.png --depth depth.exr --capture-height-m 1.4 -o "
+      "scene.ldi");
+  LdiBuildRunOptions& o = args->options;
+  cmd->add_option("input", o.input, "Equirect panorama (2:1)")->required();
+  cmd->add_option("--depth", o.depth, "Radial depth map (EXR metres or 16-bit PNG)")->required();
+  cmd->add_option("--depth-units", args->depth_units,
+                  "Units of integer depth files: mm (default), stanford (1/512 m) or m")
+      ->check(CLI::IsMember({"mm", "stanford", "m"}));
+  cmd->add_option("--depth-scale", args->depth_scale, "Metres per depth unit (overrides units)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--labels", o.labels,
+                  "Semantic labels (uint8 PNG, DESIGN.md classes): depth edges are cut only "
+                  "where the class changes; without it, depth alone decides");
+  cmd->add_option("--inpaint", args->inpaint,
+                  "Inpainter of the hidden layers: learned (partial-conv U-Nets), exemplar "
+                  "(PatchMatch) or diffusion (Telea)")
+      ->capture_default_str();
+  cmd->add_option("--models", o.models_dir,
+                  "Folder with the learned inpainter's weights (default: the shipped models/)");
+  cmd->add_option("--capture-height-m", o.capture_height_m,
+                  "Camera height above the floor in metres, stored for --eye-height-m / --sweep");
+  AddLdiBuildOptions(cmd, o.build);
+  cmd->add_option("--edges-out", o.edges_out,
+                  "Also write a PNG of the depth edges (255 foreground side, 128 background "
+                  "side) and of where hidden samples were added (64)");
+  cmd->add_option("-o,--output", o.output, "LDI folder to write (e.g. scene.ldi)")->required();
+  cmd->callback([args] {
+    LdiBuildRunOptions& opt = args->options;
+    opt.depth_read.units = ParseDepthUnits(args->depth_units);
+    opt.depth_read.scale = args->depth_scale;
+    opt.inpainter = ParseInpainterKind(args->inpaint);
+    const LdiBuildReport r = RunLdiBuild(opt);
+    spdlog::info(
+        "built {}: {} layers, {} samples ({} hidden) from {} depth edges in {:.2f} s "
+        "(edges {:.0f} ms, regions {:.0f} ms, inpaint depth {:.0f} ms + colour {:.0f} ms)",
+        opt.output.string(), r.layers, r.samples, r.stats.inpainted_samples, r.stats.edges,
+        r.seconds, r.stats.discontinuity_ms, r.stats.regions_ms, r.stats.inpaint_depth_ms,
+        r.stats.inpaint_color_ms);
+  });
+}
+
+void RegisterLdiRender(CLI::App* ldi) {
+  auto args = std::make_shared<LdiRenderArgs>();
+  CLI::App* cmd = ldi->add_subcommand(
+      "render",
+      "Render a saved LDI at one eye shift or height, or at every eye height of a sweep.\n"
+      "Examples: eyelevel ldi render scene.ldi --shift-m 0.25 -o up.png\n"
+      "          eyelevel ldi render scene.ldi --sweep 1.41:1.90:0.01 -o views/");
+  LdiRenderRunOptions& o = args->options;
+  cmd->add_option("ldi", o.ldi, "LDI folder written by `eyelevel ldi build`")->required();
+  cmd->add_option("--shift-m", o.shift_m, "Vertical eye shift DY in metres, positive = up");
+  cmd->add_option("--eye-height-m", o.eye_height_m,
+                  "Viewer's eye height in metres (needs the capture height)");
+  cmd->add_option("--capture-height-m", o.capture_height_m,
+                  "Camera height in metres (default: the one stored in the LDI)");
+  cmd->add_option("--sweep", args->sweep,
+                  "Render every eye height FIRST:LAST:STEP in metres (e.g. 1.41:1.90:0.01) into "
+                  "the folder -o as eye_1410mm.png ...");
+  cmd->add_option("--format", o.sweep_format, "Image format of sweep views: png, jpg or exr")
+      ->capture_default_str();
+  cmd->add_option("-o,--output", args->output,
+                  "Output panorama (.png/.jpg/.exr), or the output folder with --sweep")
+      ->required();
+  cmd->add_option("--size", args->size, "Output panorama size WxH (2:1; default: the LDI's)");
+  cmd->add_option("--hole-mask-out", o.views.hole_mask_out,
+                  "Write a PNG mask (255) of the pixels nothing covered (single render)");
+  cmd->add_option("--depth-out", o.views.depth_out,
+                  "Write the depth seen from the new eye (EXR, metres; single render)");
+  cmd->add_option("--perspective", args->perspectives,
+                  "Also write a headset-like view yaw,pitch,hfov,WxH (degrees) next to each "
+                  "panorama as STEM_yawY_pitchP_hfovF.EXT; repeatable")
+      ->allow_extra_args(false);
+  cmd->add_option("--jpeg-quality", o.views.jpeg_quality, "JPEG quality 1-100")
+      ->capture_default_str();
+  cmd->callback([args] {
+    LdiRenderRunOptions& opt = args->options;
+    if (!args->sweep.empty()) {
+      opt.sweep = EyeHeightSweep::Parse(args->sweep);
+      opt.sweep_dir = args->output;
+    } else {
+      opt.views.output = args->output;
+    }
+    if (!args->size.empty()) {
+      const PixelSize size = ParsePixelSize(args->size, "--size");
+      opt.views.width = size.width;
+      opt.views.height = size.height;
+    }
+    opt.views.perspectives.clear();
+    for (const std::string& text : args->perspectives) {
+      opt.views.perspectives.push_back(PerspectiveCamera::Parse(text));
+    }
+    const LdiRenderReport r = RunLdiRender(opt);
+    spdlog::info("rendered {} view(s) of {} in {:.3f} s ({:.1f} ms per view; load {:.2f} s)",
+                 r.renders, opt.ldi.string(), r.render_seconds,
+                 1000.0 * r.render_seconds / std::max(1, r.renders), r.load_seconds);
+    for (const auto& path : r.written) spdlog::debug("wrote {}", path.string());
+    spdlog::info("wrote {} file(s)", r.written.size());
+  });
+}
+
+}  // namespace
+
+void RegisterLdiCommand(CLI::App& app) {
+  CLI::App* ldi = app.add_subcommand(
+      "ldi", "Layered depth images: build once from a panorama, render many eye heights");
+  ldi->require_subcommand(1);
+  RegisterLdiBuild(ldi);
+  RegisterLdiRender(ldi);
+}
+
+void AddAdaptLdiOptions(CLI::App* cmd, LdiBuildOptions& options) {
+  AddLdiBuildOptions(cmd, options);
+}
+
+}  // namespace eyelevel

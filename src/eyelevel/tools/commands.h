@@ -4,11 +4,18 @@
 
 #include <CLI/CLI.hpp>
 
+#include "eyelevel/ldi/builder.h"
+
 namespace eyelevel {
 
 void RegisterAdaptCommand(CLI::App& app);
 void RegisterCompareCommand(CLI::App& app);
 void RegisterSynthCommand(CLI::App& app);
 void RegisterEvalCommand(CLI::App& app);
+void RegisterTrainCommand(CLI::App& app);
+void RegisterLdiCommand(CLI::App& app);
+
+// Adds the LDI construction options shared by `adapt` and `ldi build` to `cmd`.
+void AddAdaptLdiOptions(CLI::App* cmd, LdiBuildOptions& options);
 
 }  // namespace eyelevel

@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
   eyelevel::RegisterCompareCommand(app);
   eyelevel::RegisterSynthCommand(app);
   eyelevel::RegisterEvalCommand(app);
+  eyelevel::RegisterLdiCommand(app);
+  eyelevel::RegisterTrainCommand(app);
   app.parse_complete_callback([&] {
     eyelevel::SetVerbosity(quiet     ? eyelevel::Verbosity::kQuiet
                            : verbose ? eyelevel::Verbosity::kVerbose

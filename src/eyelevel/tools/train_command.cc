@@ -1,0 +1,148 @@
+// `eyelevel train`: trains the learned inpainter's networks on the synthetic data set.
+
+#include <memory>
+#include <string>
+
+#include "eyelevel/nn/inpaint_train.h"
+#include "eyelevel/tools/commands.h"
+#include "eyelevel/util/log.h"
+
+namespace eyelevel {
+namespace {
+
+struct TrainArgs {
+  InpaintTrainOptions options;
+  std::string data;
+  std::string output;
+  std::string work_dir;
+  std::string cache;
+  std::string features;
+};
+
+// Adds the options shared by the three networks to `cmd`.
+void AddCommonOptions(CLI::App* cmd, TrainArgs& a, int default_steps, double default_lr) {
+  a.options.steps = default_steps;
+  a.options.lr = default_lr;
+  cmd->add_option("--data", a.data,
+                  "Synthetic data set folder written by `eyelevel synth` (its last --val-scenes "
+                  "scenes are held out for validation)")
+      ->required();
+  cmd->add_option("-o,--output", a.output, "Weight file to write (.pt)")->required();
+  cmd->add_option("--steps", a.options.steps, "Optimizer steps in total")
+      ->check(CLI::Range(1, 10000000))
+      ->capture_default_str();
+  cmd->add_option("--batch", a.options.batch, "Crops per step")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  cmd->add_option("--crop", a.options.crops.size, "Crop size in pixels (a multiple of 32)")
+      ->check(CLI::Range(32, 512))
+      ->capture_default_str();
+  cmd->add_option("--lr", a.options.lr,
+                  "Adam learning rate (cosine-decayed to a tenth of it by the last step)")
+      ->check(CLI::Range(1e-7, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--seed", a.options.seed,
+                  "Seed of initialisation, batch sampling and flips (the crops use --crop-seed)")
+      ->capture_default_str();
+  cmd->add_flag("--resume", a.options.resume,
+                "Continue from the checkpoint in --work-dir (same options; runs up to --steps)");
+  cmd->add_option("--work-dir", a.work_dir,
+                  "Folder for checkpoints, val.csv (validation curve) and telea.csv (default: "
+                  "<output>.work)");
+  cmd->add_option("--cache", a.cache,
+                  "Crop cache file, rebuilt when missing or cut with other options (default: "
+                  "<data>/inpaint_crops_<crop>.bin)");
+  cmd->add_option("--val-every", a.options.val_every, "Validate and checkpoint every N steps")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--val-crops", a.options.max_val_crops, "Validation crops used (at most)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--val-scenes", a.options.crops.val_scenes,
+                  "Scenes (the last ones by folder name) held out for validation")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--crops-per-view", a.options.crops.crops_per_view,
+                  "Crops cut from each shifted view, centred near its disoccluded pixels")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--crop-seed", a.options.crops.seed,
+                  "Seed of crop placement, hole dilation and strokes")
+      ->capture_default_str();
+  cmd->add_option("--max-scenes", a.options.crops.max_scenes, "Use at most N scenes (0 = all)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
+void AddSubcommand(CLI::App& train, const std::string& name, const std::string& help,
+                   InpaintTrainTarget target, int default_steps, double default_lr) {
+  auto args = std::make_shared<TrainArgs>();
+  args->options.target = target;
+  CLI::App* cmd = train.add_subcommand(name, help);
+  AddCommonOptions(cmd, *args, default_steps, default_lr);
+  if (target != InpaintTrainTarget::kFeatures) {
+    cmd->add_option("--valid-weight", args->options.valid_weight,
+                    "Weight of the L1 loss on context pixels (the hole L1 has weight 1)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+  }
+  if (target == InpaintTrainTarget::kColor) {
+    cmd->add_option("--features", args->features,
+                    "Frozen feature network of the perceptual and style losses (default: "
+                    "inpaint_features.pt beside --output)");
+    cmd->add_option("--perceptual-weight", args->options.perceptual_weight,
+                    "Weight of the perceptual loss (L1 between feature activations)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    cmd->add_option("--style-weight", args->options.style_weight,
+                    "Weight of the style loss (L1 between Gram matrices of the activations)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+  }
+  cmd->callback([args] {
+    InpaintTrainOptions options = args->options;
+    options.data_dir = args->data;
+    options.output = args->output;
+    options.work_dir = args->work_dir;
+    options.cache = args->cache;
+    options.features = args->features;
+    const InpaintTrainReport report = RunInpaintTraining(options);
+    if (options.target == InpaintTrainTarget::kFeatures) {
+      spdlog::info("trained {} parameters in {:.1f} min: validation pixel accuracy {:.4f}",
+                   report.parameters, report.seconds / 60.0, report.feature_accuracy);
+    } else if (options.target == InpaintTrainTarget::kDepth) {
+      spdlog::info(
+          "trained {} parameters in {:.1f} min: hole disparity L1 {:.4f} (Telea {:.4f}), abs rel "
+          "{:.4f} (Telea {:.4f})",
+          report.parameters, report.seconds / 60.0, report.validation.depth_disp_l1,
+          report.telea.depth_disp_l1, report.validation.depth_abs_rel, report.telea.depth_abs_rel);
+    } else {
+      spdlog::info(
+          "trained {} parameters in {:.1f} min: hole L1 {:.4f} (Telea {:.4f}), PSNR {:.2f} dB "
+          "(Telea {:.2f})",
+          report.parameters, report.seconds / 60.0, report.validation.color_l1,
+          report.telea.color_l1, report.validation.color_psnr_db, report.telea.color_psnr_db);
+    }
+  });
+}
+
+}  // namespace
+
+void RegisterTrainCommand(CLI::App& app) {
+  CLI::App* train = app.add_subcommand(
+      "train",
+      "Train the learned inpainter's networks on synthetic data (CPU; see models/MODEL_CARD.md)");
+  train->require_subcommand(1);
+  AddSubcommand(*train, "inpaint-features",
+                "Train the feature network of the colour losses (semantic segmentation of crops)",
+                InpaintTrainTarget::kFeatures, 600, 1e-3);
+  AddSubcommand(*train, "inpaint-depth",
+                "Train the depth inpainting U-Net (masked L1 on normalised disparity)",
+                InpaintTrainTarget::kDepth, 3000, 6e-4);
+  AddSubcommand(*train, "inpaint-color",
+                "Train the colour inpainting U-Net (L1 + perceptual + style; needs the feature "
+                "network)",
+                InpaintTrainTarget::kColor, 2000, 6e-4);
+}
+
+}  // namespace eyelevel

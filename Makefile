@@ -21,11 +21,13 @@ build: configure
 
 demo: build
 	mkdir -p $(DEMO_OUT)
-	@echo "== adapt the 1.40 m capture to a 1.65 m and a 1.15 m eye"
+	@echo "== adapt the 1.40 m capture to a 1.65 m and a 1.15 m eye (LDI, learned inpainting)"
 	$(EYELEVEL) adapt $(EXAMPLE)/capture_1.40m.png --depth $(EXAMPLE)/capture_1.40m_depth.exr \
+	  --labels $(EXAMPLE)/capture_1.40m_labels.png \
 	  --capture-height-m 1.40 --eye-height-m 1.65 -o $(DEMO_OUT)/adapted_1.65m.png \
 	  --hole-mask-out $(DEMO_OUT)/holes_1.65m.png --perspective 0,-15,90,1280x960
 	$(EYELEVEL) adapt $(EXAMPLE)/capture_1.40m.png --depth $(EXAMPLE)/capture_1.40m_depth.exr \
+	  --labels $(EXAMPLE)/capture_1.40m_labels.png \
 	  --capture-height-m 1.40 --eye-height-m 1.15 -o $(DEMO_OUT)/adapted_1.15m.png \
 	  --hole-mask-out $(DEMO_OUT)/holes_1.15m.png --perspective 0,-15,90,1280x960
 	@echo "== unadapted capture vs the true 1.65 m view"
@@ -36,6 +38,10 @@ demo: build
 	$(EYELEVEL) compare $(EXAMPLE)/capture_1.40m.png $(EXAMPLE)/truth_1.15m.png
 	@echo "== adapted vs the true 1.15 m view"
 	$(EYELEVEL) compare $(DEMO_OUT)/adapted_1.15m.png $(EXAMPLE)/truth_1.15m.png
+	@echo "== build the LDI once, render the paper's 141-190 cm eye heights from it"
+	$(EYELEVEL) ldi build $(EXAMPLE)/capture_1.40m.png --depth $(EXAMPLE)/capture_1.40m_depth.exr \
+	  --labels $(EXAMPLE)/capture_1.40m_labels.png --capture-height-m 1.40 -o $(DEMO_OUT)/room.ldi
+	$(EYELEVEL) ldi render $(DEMO_OUT)/room.ldi --sweep 1.41:1.90:0.01 -o $(DEMO_OUT)/sweep
 	@echo "Outputs are in $(DEMO_OUT)/"
 
 test: build

@@ -167,6 +167,46 @@ void ErodeContext(InpaintRegion& r, int iterations) {
   }
 }
 
+// Separates the anti-aliased mix at vertical cuts: the background pixel q next to a foreground
+// edge pixel p holds a blend alpha p + (1 - alpha) b of the foreground and its own background b.
+// b is estimated by the next background pixel beyond q, alpha by projecting q onto the segment
+// b..p; q is then un-mixed to (q - alpha p) / (1 - alpha), and alpha is stored as p's matte
+// toward q. The renderer draws p's fringe over q with that alpha, so the unshifted view is
+// reproduced while a shifted one no longer drags a foreground tint along with the background.
+void UnmixEdgeColors(Ldi& ldi, const Discontinuities& disc, double max_alpha) {
+  const int w = ldi.width(), h = ldi.height();
+  std::vector<uint8_t> unmixed(static_cast<size_t>(w) * h, 0);
+  for (const DepthEdge& edge : disc.edges) {
+    for (const int32_t p : edge.pixels) {
+      const int x = p % w, y = p / w;
+      for (const LinkDir dir : {kLinkUp, kLinkDown}) {
+        if (!(disc.cuts.at(x, y) & LinkBit(dir))) continue;
+        const int qy = y + (dir == kLinkUp ? -1 : 1), q2y = qy + (dir == kLinkUp ? -1 : 1);
+        if (qy < 0 || qy >= h || q2y < 0 || q2y >= h) continue;
+        const int32_t q = qy * w + x, q2 = q2y * w + x;
+        LdiSample& fg = ldi.sample(p);
+        LdiSample& bg = ldi.sample(q);
+        const LdiSample& beyond = ldi.sample(q2);
+        const int matte_index = dir == kLinkUp ? 0 : 1;
+        if (!(bg.depth_m > fg.depth_m) || unmixed[q] || bg.link[dir] != q2) continue;
+        double e2 = 0.0, proj = 0.0;
+        for (int c = 0; c < 3; ++c) {
+          const double e = fg.rgb[c] - beyond.rgb[c];
+          e2 += e * e;
+          proj += (bg.rgb[c] - beyond.rgb[c]) * e;
+        }
+        const double alpha = e2 < 1e-4 ? 0.0 : std::clamp(proj / e2, 0.0, max_alpha);
+        fg.matte[matte_index] = static_cast<uint8_t>(std::lround(alpha * kMatteMax));
+        const double a = fg.matte[matte_index] / static_cast<double>(kMatteMax);
+        for (int c = 0; c < 3; ++c) {
+          bg.rgb[c] = static_cast<float>(std::max(0.0, (bg.rgb[c] - a * fg.rgb[c]) / (1.0 - a)));
+        }
+        unmixed[q] = 1;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 void LdiBuildOptions::Check() const {
@@ -212,13 +252,23 @@ Ldi BuildLdi(const ColorImage& color, const DepthMap& depth, const LabelMap* lab
                            labels && !labels->empty() ? *labels : no_labels);
   ldi.CutLinks(disc.cuts);
   st.edges = static_cast<int>(disc.edges.size());
+  if (disc.edges.empty()) {
+    st.discontinuity_ms = Millis(t0);
+    return ldi;
+  }
+  if (options.unmix_edges) UnmixEdgeColors(ldi, disc, 0.9);
   st.discontinuity_ms = Millis(t0);
-  if (disc.edges.empty()) return ldi;
 
-  // The inpainters see sRGB.
+  // The inpainters see the (un-mixed) captured colours, in sRGB.
+  ColorImage captured{ImageF(w, h, 3), color.encoding};
+  for (int32_t i = 0; i < w * h; ++i) {
+    const LdiSample& s = ldi.sample(i);
+    float* out = captured.rgb.pixel(s.x, s.y);
+    out[0] = s.rgb[0], out[1] = s.rgb[1], out[2] = s.rgb[2];
+  }
   const ImageF srgb = color.encoding == ColorEncoding::kSrgb
-                          ? color.rgb
-                          : ConvertEncoding(color, ColorEncoding::kSrgb).rgb;
+                          ? std::move(captured.rgb)
+                          : ConvertEncoding(captured, ColorEncoding::kSrgb).rgb;
 
   // Synthesis regions: walk from each vertical cut into the foreground, as far as the largest
   // shift can reveal, stopping where the background shows again.
@@ -332,8 +382,10 @@ Ldi BuildLdi(const ColorImage& color, const DepthMap& depth, const LabelMap* lab
     std::unordered_set<int32_t> reachable;
     {
       int longest_walk = 0;
-      for (const auto& [begin, end] : chunk.walks) longest_walk = std::max(longest_walk, end - begin);
-      const int radius = longest_walk + 2 * static_cast<int>(std::ceil(options.context_deg * h / 180.0));
+      for (const auto& [begin, end] : chunk.walks)
+        longest_walk = std::max(longest_walk, end - begin);
+      const int radius =
+          longest_walk + 2 * static_cast<int>(std::ceil(options.context_deg * h / 180.0));
       std::vector<int32_t> frontier(chunk.walk_anchor.begin(), chunk.walk_anchor.end()), next;
       for (const int32_t a : frontier) reachable.insert(a);
       const int32_t base = w * h;

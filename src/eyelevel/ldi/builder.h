@@ -31,6 +31,10 @@ struct LdiBuildOptions {
   // bench, whose views are anti-aliased like the capture, 2 px cost 0.6 dB on the disoccluded
   // pixels.
   int context_erosion_px = 0;
+  // Separate the anti-aliased foreground/background mix at vertical cuts into a matte (drawn by
+  // the renderer as the foreground's one-pixel fringe) and an un-mixed background colour. Off by
+  // default: on the synthetic bench it cost 0.7 dB on the disoccluded pixels at +0.25 m.
+  bool unmix_edges = false;
 
   // Throws Error on out-of-range values.
   void Check() const;

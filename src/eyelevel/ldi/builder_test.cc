@@ -10,6 +10,7 @@
 #include "eyelevel/metrics/image_metrics.h"
 #include "eyelevel/render/ldi_render.h"
 #include "eyelevel/render/parallax.h"
+#include "eyelevel/synth/analytic_room.h"
 #include "eyelevel/util/test_support.h"
 
 namespace eyelevel {
@@ -145,6 +146,34 @@ TEST(LdiBuilderOptionsTest, NoEdgesGiveOneLayer) {
   const Ldi ldi = BuildLdi({rgb, ColorEncoding::kSrgb}, depth, nullptr, nullptr, *inpainter, {});
   EXPECT_EQ(ldi.num_layers(), 1);
   EXPECT_EQ(ldi.num_samples(), static_cast<size_t>(w * h));
+}
+
+TEST(LdiBuilderOptionsTest, UnmixedEdgesStillReproduceTheInputAtZeroShift) {
+  // The analytic room is anti-aliased (3x3 samples), so its depth edges carry mixed colours.
+  ImageF rgb;
+  DepthMap depth;
+  LabelMap labels;
+  AnalyticRoom().Render(Eigen::Vector3d(0.3, 1.4, 0.4), 256, 128, &rgb, &depth, &labels);
+  const auto inpainter = MakeDiffusionInpainter({});
+  LdiBuildOptions options;
+  options.unmix_edges = true;
+  const Ldi ldi =
+      BuildLdi({rgb, ColorEncoding::kSrgb}, depth, &labels, nullptr, *inpainter, options);
+  ldi.Validate();
+  int mattes = 0;
+  for (size_t i = 0; i < static_cast<size_t>(rgb.num_pixels()); ++i) {
+    for (const uint8_t m : ldi.sample(i).matte) mattes += m != kNoMatte && m > 0;
+  }
+  EXPECT_GT(mattes, 20);
+  // The fringe at each matte composites the un-mixed background back to the captured colour
+  // (exactly, except where un-mixing had to clamp a channel at 0).
+  const LdiRenderResult r = RenderLdi(ldi, {});
+  float worst = 0.0f;
+  for (size_t i = 0; i < rgb.values().size(); ++i) {
+    worst = std::max(worst, std::abs(r.color.values()[i] - rgb.values()[i]));
+  }
+  EXPECT_LT(worst, 0.05f);
+  EXPECT_GT(Psnr(r.color, rgb), 60.0);
 }
 
 }  // namespace

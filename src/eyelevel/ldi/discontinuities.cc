@@ -246,6 +246,11 @@ void DiscontinuityOptions::Check() const {
     throw Error("discontinuity option min_disparity_jump must be in [0, 1), got " +
                 std::to_string(min_disparity_jump));
   }
+  CheckFinite(unguided_disparity_jump, "unguided_disparity_jump");
+  if (unguided_disparity_jump < 0.0 || unguided_disparity_jump >= 1.0) {
+    throw Error("discontinuity option unguided_disparity_jump must be in [0, 1), got " +
+                std::to_string(unguided_disparity_jump));
+  }
   if (min_disparity_abs < 0.0) {
     throw Error("discontinuity option min_disparity_abs must be >= 0 (1/m), got " +
                 std::to_string(min_disparity_abs));
@@ -366,6 +371,11 @@ Discontinuities FindDiscontinuities(const DepthMap& depth, const LabelMap* label
   const float* d = result.depth.data();
   const JumpTest test{static_cast<float>(options.min_disparity_jump),
                       static_cast<float>(options.min_disparity_abs)};
+  // Jumps this large are occlusions whatever the labels say (0 = semantic test always applies).
+  const JumpTest unguided{options.unguided_disparity_jump > 0.0
+                              ? static_cast<float>(options.unguided_disparity_jump)
+                              : 2.0f,
+                          static_cast<float>(options.min_disparity_abs)};
   const size_t n = result.depth.num_pixels();
 
   // Disparities (1/m, 0 for sky), one division per pixel.
@@ -392,7 +402,7 @@ Discontinuities FindDiscontinuities(const DepthMap& depth, const LabelMap* label
         // always is, without a semantic test.
         const auto foreground = [&](int32_t p, int32_t q) {
           const float pp = disp[p], pq = disp[q];
-          return pq == 0.0f ||
+          return pq == 0.0f || unguided.IsForegroundJump(pp, pq) ||
                  (test.IsForegroundJump(pp, pq) &&
                   (label_data == nullptr || label_data[p] != label_data[q] ||
                    (instance_data != nullptr && instance_data[p] != instance_data[q])));

@@ -24,6 +24,9 @@ struct DiscontinuityOptions {
   double min_disparity_jump = 0.10;
   // ... and the jump exceeds this absolute disparity (1/m), so far-away texture is not cut.
   double min_disparity_abs = 0.02;
+  // A jump whose relative disparity change exceeds this is cut even where class and instance
+  // agree (self-occlusion, stacked objects of one class); 0 = always apply the semantic test.
+  double unguided_disparity_jump = 0.0;
   // Edges with fewer pixels than this are dropped (the paper: ten pixels).
   int min_edge_px = 10;
   // Half-size of the bilateral median filter that sharpens depth before the test (0 = off).

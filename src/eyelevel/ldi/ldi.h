@@ -24,10 +24,15 @@ struct LdiSample {
   int32_t y = 0;               // Pixel row.
   uint8_t label = 0;           // DESIGN.md semantic class (0 when unknown).
   uint8_t layer = 0;           // 0 = captured; k > 0 = the k-th inpainted sample here.
+  // Coverage of the background pixel across a cut up / down link by this (foreground) sample,
+  // 0..kMatteMax, estimated at build time from the anti-aliased edge; kNoMatte when unknown.
+  std::array<uint8_t, 2> matte{255, 255};
   std::array<int32_t, 4> link{-1, -1, -1, -1};  // Neighbour sample per LinkDir, or -1.
 };
 
 inline constexpr int32_t kNoSample = -1;
+inline constexpr uint8_t kNoMatte = 255;
+inline constexpr uint8_t kMatteMax = 254;
 
 class Ldi {
  public:

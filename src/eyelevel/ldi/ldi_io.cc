@@ -75,18 +75,20 @@ void SaveLdi(const fs::path& path, const Ldi& ldi, const LdiMetadata& metadata) 
   }
   try {
     // Pixel -> sample of each layer.
-    std::vector<cv::Mat> color(layers), depth(layers), labels(layers), links(layers);
+    std::vector<cv::Mat> color(layers), depth(layers), labels(layers), links(layers), matte(layers);
     for (int k = 0; k < layers; ++k) {
       color[k] = cv::Mat(h, w, CV_32FC3, cv::Scalar(0, 0, 0));
       depth[k] = cv::Mat(h, w, CV_32FC1, cv::Scalar(kNaN));
       labels[k] = cv::Mat(h, w, CV_8UC1, cv::Scalar(0));
       links[k] = cv::Mat(h, w, CV_8UC4, cv::Scalar(0, 0, 0, 0));
+      matte[k] = cv::Mat(h, w, CV_8UC3, cv::Scalar(0, kNoMatte, kNoMatte));
     }
     for (const LdiSample& s : ldi.samples()) {
       const int k = s.layer;
       color[k].at<cv::Vec3f>(s.y, s.x) = cv::Vec3f(s.rgb[2], s.rgb[1], s.rgb[0]);
       depth[k].at<float>(s.y, s.x) = s.depth_m;
       labels[k].at<uint8_t>(s.y, s.x) = s.label;
+      matte[k].at<cv::Vec3b>(s.y, s.x) = cv::Vec3b(0, s.matte[1], s.matte[0]);
       cv::Vec4b& l = links[k].at<cv::Vec4b>(s.y, s.x);
       for (int d = 0; d < kNumLinkDirs; ++d) {
         if (s.link[d] != kNoSample) {
@@ -113,10 +115,12 @@ void SaveLdi(const fs::path& path, const Ldi& ldi, const LdiMetadata& metadata) 
       layer["depth"] = LayerFile(k, "depth", ".exr");
       layer["labels"] = LayerFile(k, "labels", ".png");
       layer["links"] = LayerFile(k, "links", ".png");
+      layer["matte"] = LayerFile(k, "matte", ".png");
       Write(tmp / layer["color"].get<std::string>(), color[k]);
       Write(tmp / layer["depth"].get<std::string>(), depth[k]);
       Write(tmp / layer["labels"].get<std::string>(), labels[k]);
       Write(tmp / layer["links"].get<std::string>(), links[k]);
+      Write(tmp / layer["matte"].get<std::string>(), matte[k]);
       manifest["layers"].push_back(layer);
     }
     std::ofstream out(tmp / "manifest.json");
@@ -194,6 +198,7 @@ Ldi LoadLdi(const fs::path& path, LdiMetadata* metadata) {
     const cv::Mat depth = Read(file("depth"), CV_32FC1, w, h);
     const cv::Mat labels = Read(file("labels"), CV_8UC1, w, h);
     links[k] = Read(file("links"), CV_8UC4, w, h);
+    const cv::Mat matte = Read(file("matte"), CV_8UC3, w, h);
     index[k].assign(static_cast<size_t>(w) * h, kNoSample);
     for (int y = 0; y < h; ++y) {
       for (int x = 0; x < w; ++x) {
@@ -209,6 +214,8 @@ Ldi LoadLdi(const fs::path& path, LdiMetadata* metadata) {
         s.x = x;
         s.y = y;
         s.label = labels.at<uint8_t>(y, x);
+        const cv::Vec3b& m = matte.at<cv::Vec3b>(y, x);
+        s.matte = {m[2], m[1]};
         s.layer = static_cast<uint8_t>(k);
         index[k][static_cast<size_t>(y) * w + x] = ldi.AddSample(s);
       }

@@ -4,7 +4,9 @@
 //   layer<k>_depth.exr   float radial depth in metres (+inf = sky, NaN = no sample at the pixel),
 //   layer<k>_labels.png  uint8 DESIGN.md classes,
 //   layer<k>_links.png   uint8 RGBA = the layer index + 1 of the linked neighbour to the right,
-//                        left, up and down (0 = no link; up/down over a pole as in ldi.h).
+//                        left, up and down (0 = no link; up/down over a pole as in ldi.h),
+//   layer<k>_matte.png   uint8 RGB: R / G = the sample's matte toward its up / down
+//                        neighbour (0..254; 255 = none), B unused.
 // Written atomically (a temporary folder renamed into place); build once, render many.
 #pragma once
 

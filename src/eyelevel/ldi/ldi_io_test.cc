@@ -50,6 +50,7 @@ TEST(LdiIoTest, SaveLoadRenderGivesIdenticalPixels) {
     ASSERT_EQ(std::memcmp(a.rgb.data(), b.rgb.data(), sizeof(a.rgb)), 0) << i;
     ASSERT_EQ(std::memcmp(&a.depth_m, &b.depth_m, sizeof(float)), 0) << i;
     ASSERT_EQ(a.link, b.link) << i;
+    ASSERT_EQ(a.matte, b.matte) << i;
   }
   for (const double dy : {-0.3, 0.2}) {
     LdiRenderOptions options;

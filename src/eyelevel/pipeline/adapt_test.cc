@@ -72,11 +72,20 @@ TEST(AdaptTest, RunAdaptMatchesTheTrueViewAndResamplesSmallerDepth) {
   options.depth = dir / "depth.exr";
   options.output = dir / "out.png";
   options.shift_m = 0.25;
-  const AdaptReport report = RunAdapt(options);
-  ASSERT_EQ(report.written.size(), 1u);
-  const ImageF out = ReadColor(dir / "out.png").rgb;
-  // Even with half-resolution depth, adapting beats the unshifted input clearly.
-  EXPECT_GT(Psnr(out, truth_rgb), Psnr(rgb, truth_rgb) + 5.0);
+  for (const AdaptMethod method : {AdaptMethod::kLdi, AdaptMethod::kParallax}) {
+    for (const InpainterKind kind :
+         {InpainterKind::kLearned, InpainterKind::kExemplar, InpainterKind::kDiffusion}) {
+      if (method == AdaptMethod::kParallax && kind != InpainterKind::kLearned) continue;
+      options.method = method;
+      options.inpainter = kind;
+      const AdaptReport report = RunAdapt(options);
+      ASSERT_EQ(report.written.size(), 1u);
+      const ImageF out = ReadColor(dir / "out.png").rgb;
+      // Even with half-resolution depth, adapting beats the unshifted input clearly.
+      EXPECT_GT(Psnr(out, truth_rgb), Psnr(rgb, truth_rgb) + 5.0)
+          << (method == AdaptMethod::kLdi ? "ldi " : "parallax ") << InpainterKindName(kind);
+    }
+  }
 }
 
 TEST(AdaptTest, OptionsAreChecked) {
@@ -94,8 +103,16 @@ TEST(AdaptTest, OptionsAreChecked) {
   options.hole_mask_out.clear();
   options.depth.clear();
   EXPECT_THROW(options.Check(), Error);
-  EXPECT_THROW(ParseAdaptMethod("ldi"), Error);
+  EXPECT_THROW(ParseAdaptMethod("nerf"), Error);
+  EXPECT_EQ(ParseAdaptMethod("ldi"), AdaptMethod::kLdi);
   EXPECT_EQ(ParseAdaptMethod("parallax"), AdaptMethod::kParallax);
+  // LDI-only options need the LDI method.
+  options.depth = "d.exr";
+  options.method = AdaptMethod::kParallax;
+  options.ldi_out = "scene.ldi";
+  EXPECT_THROW(options.Check(), Error);
+  options.method = AdaptMethod::kLdi;
+  EXPECT_NO_THROW(options.Check());
 }
 
 }  // namespace

@@ -75,8 +75,8 @@ LdiBuildReport RunLdiBuild(const LdiBuildRunOptions& options) {
   }
   if (!options.edges_out.empty()) {
     const Discontinuities disc =
-        FindDiscontinuities(inputs.depth, inputs.labels.empty() ? nullptr : &inputs.labels,
-                            nullptr, options.build.discontinuities);
+        FindDiscontinuities(inputs.depth, inputs.labels.empty() ? nullptr : &inputs.labels, nullptr,
+                            options.build.discontinuities);
     const int w = ldi.width(), h = ldi.height();
     ImageU8 map(w, h, 1, 0);
     for (size_t i = static_cast<size_t>(w) * h; i < ldi.num_samples(); ++i) {

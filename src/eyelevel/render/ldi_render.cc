@@ -31,6 +31,7 @@ struct LoopPoint {
 struct LoopPixel {
   float opaque_depth = kInf;
   float fringe_depth = kInf;
+  float fringe_alpha = 0.0f;
   std::array<float, 3> opaque{};
   std::array<float, 3> fringe{};
   std::array<float, 3> sky{};
@@ -64,13 +65,8 @@ struct LoopRays {
 
 class LoopRasterizer {
  public:
-  LoopRasterizer(const LoopRays& rays, int height, double dy, double fringe_alpha)
-      : rays_(rays),
-        h_(height),
-        n_(2 * height),
-        dy_(dy),
-        fringe_alpha_(fringe_alpha),
-        pixels_(2 * height) {}
+  LoopRasterizer(const LoopRays& rays, int height, double dy)
+      : rays_(rays), h_(height), n_(2 * height), dy_(dy), pixels_(2 * height) {}
 
   // Clears the z-buffers (colours are only read where a depth or flag says they were written).
   void Reset() {
@@ -101,7 +97,8 @@ class LoopRasterizer {
 
   // Draws the segment a-b of a surface (opaque, or the fringe) with colours ca, cb.
   void DrawSegment(const LoopPoint& a, const LoopPoint& b, const std::array<float, 3>& ca,
-                   const std::array<float, 3>& cb, bool fringe, bool inpainted) {
+                   const std::array<float, 3>& cb, bool fringe, bool inpainted,
+                   float fringe_alpha = 0.0f) {
     if (a.finite != b.finite) return;
     double ta = a.t, tb = b.t;
     if (tb - ta > h_) tb -= n_;
@@ -140,6 +137,7 @@ class LoopRasterizer {
         if (z < px.fringe_depth) {
           px.fringe_depth = z;
           px.fringe = ca;
+          px.fringe_alpha = fringe_alpha;
         }
       } else if (z < px.opaque_depth) {
         px.opaque_depth = z;
@@ -165,7 +163,7 @@ class LoopRasterizer {
     }
     if (px.fringe_depth < depth) {
       // A fringe in front: blend it over what lies behind, or show it alone over a hole.
-      const float a = base ? static_cast<float>(fringe_alpha_) : 1.0f;
+      const float a = base ? px.fringe_alpha : 1.0f;
       for (int c = 0; c < 3; ++c) rgb[c] = a * px.fringe[c] + (base ? (1 - a) * (*base)[c] : 0.0f);
       depth = px.fringe_depth;
       return;
@@ -192,7 +190,6 @@ class LoopRasterizer {
   int h_;
   int n_;
   double dy_;
-  double fringe_alpha_;
   std::vector<LoopPixel> pixels_;
 };
 
@@ -234,7 +231,7 @@ LdiRenderResult RenderLdi(const Ldi& ldi, const LdiRenderOptions& options) {
   ParallelFor(
       0, (loops + kGrain - 1) / kGrain,
       [&](int64_t chunk) {
-        LoopRasterizer raster(rays, h, options.shift_m, options.fringe_alpha);
+        LoopRasterizer raster(rays, h, options.shift_m);
         std::vector<Resolved> resolved(static_cast<size_t>(2 * h) * kGrain);
         std::vector<LoopPoint> placed;
         const int j_end = std::min<int>(loops, static_cast<int>(chunk + 1) * kGrain);
@@ -285,16 +282,20 @@ LdiRenderResult RenderLdi(const Ldi& ldi, const LdiRenderOptions& options) {
                 }
                 continue;
               }
-              // Cut ends get a half-pixel fringe at the sample's own depth.
+              // Cut ends get a fringe at the sample's own depth: one pixel long with the matte
+              // estimated at build time, else half a pixel at the default opacity.
               const double t_src = side_a ? s.y : 2 * h - 1 - s.y;
-              const double toward_up = side_a ? -0.5 : 0.5;
-              if (up == kNoSample) {
-                raster.DrawSegment(p, raster.AtSourceT(s.depth_m, t_src + toward_up), s.rgb, s.rgb,
-                                   true, inpainted);
-              }
-              if (down == kNoSample) {
-                raster.DrawSegment(p, raster.AtSourceT(s.depth_m, t_src - toward_up), s.rgb, s.rgb,
-                                   true, inpainted);
+              const double toward_up = side_a ? -1.0 : 1.0;
+              for (const int end : {0, 1}) {
+                if ((end == 0 ? up : down) != kNoSample) continue;
+                const uint8_t matte = s.matte[end];
+                const double length = matte == kNoMatte ? 0.5 : 1.0;
+                const float alpha = matte == kNoMatte ? static_cast<float>(options.fringe_alpha)
+                                                      : matte / static_cast<float>(kMatteMax);
+                if (alpha <= 0.0f) continue;
+                const double t_end = t_src + (end == 0 ? toward_up : -toward_up) * length;
+                raster.DrawSegment(p, raster.AtSourceT(s.depth_m, t_end), s.rgb, s.rgb, true,
+                                   inpainted, alpha);
               }
             }
           }

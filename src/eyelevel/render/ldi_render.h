@@ -7,8 +7,9 @@
 // polyline of that LDI column's vertical links: the 2-D rasterization separates into independent
 // exact 1-D rasterizations, one per great circle through both poles (columns x and x + W/2),
 // which makes the renderer seam- and pole-correct by construction and fast enough to sweep many
-// eye heights. Cut ends of a layer get a half-pixel fringe blended over what lies behind it
-// (soft layer borders). Uncovered pixels are filled by interpolation from their borders.
+// eye heights. Cut ends of a layer get a fringe blended over what lies behind it (soft layer
+// borders): one pixel at the edge's matte (LdiSample::matte), else half a pixel. Uncovered pixels
+// are filled by interpolation from their borders.
 #pragma once
 
 #include "eyelevel/image/image.h"
@@ -17,9 +18,11 @@
 namespace eyelevel {
 
 struct LdiRenderOptions {
-  double shift_m = 0.0;       // Vertical eye shift dy in metres; positive = the eye moves up.
-  double fringe_alpha = 0.5;  // Opacity of the half-pixel fringe at cut layer ends, in [0, 1].
-  bool fill_holes = true;     // Fill pixels no sample covers by interpolation from their borders.
+  double shift_m = 0.0;  // Vertical eye shift dy in metres; positive = the eye moves up.
+  // Opacity of the half-pixel fringe at cut layer ends without a build-time matte, in [0, 1]
+  // (ends with a matte get a one-pixel fringe at the matte's opacity).
+  double fringe_alpha = 0.5;
+  bool fill_holes = true;  // Fill pixels no sample covers by interpolation from their borders.
 
   // Throws Error on out-of-range values.
   void Check() const;

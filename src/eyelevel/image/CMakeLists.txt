@@ -1,4 +1,4 @@
 eyelevel_module(image
-  SOURCES io.cc resample.cc
+  SOURCES io.cc resample.cc depth_edges.cc
   DEPS eyelevel_geometry opencv_core opencv_imgproc opencv_imgcodecs
   TESTS io_test.cc resample_test.cc)

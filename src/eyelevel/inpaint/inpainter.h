@@ -9,6 +9,7 @@
 #include <string>
 #include <string_view>
 
+#include "eyelevel/image/depth_edges.h"  // ContextDepthEdges, the networks' edge input.
 #include "eyelevel/image/image.h"
 
 namespace eyelevel {
@@ -63,10 +64,5 @@ struct InpainterOptions {
 // Creates an inpainter; throws Error when its resources (e.g. weights) cannot be loaded.
 // Defined in the eyelevel_inpaint_learned target (factory.cc), which links LibTorch.
 std::unique_ptr<Inpainter> MakeInpainter(InpainterKind kind, const InpainterOptions& options);
-
-// Marks context pixels next to a context neighbour (4-neighbourhood) whose depth differs by a
-// ratio above `max_ratio` (the nearer of the two is marked): the edge-map input of the networks,
-// computed the same way at training and at inference.
-ImageU8 ContextDepthEdges(const DepthMap& depth, const ImageU8& context, double max_ratio = 1.08);
 
 }  // namespace eyelevel

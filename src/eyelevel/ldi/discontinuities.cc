@@ -179,20 +179,6 @@ void Union(std::vector<int32_t>& parent, int32_t a, int32_t b) {
   }
 }
 
-constexpr LinkDir Opposite(LinkDir d) {
-  switch (d) {
-    case kLinkRight:
-      return kLinkLeft;
-    case kLinkLeft:
-      return kLinkRight;
-    case kLinkUp:
-      return kLinkDown;
-    case kLinkDown:
-      return kLinkUp;
-  }
-  return kLinkRight;
-}
-
 // Pixel index of the in-image neighbour of (x, y) in direction d, or -1 when the link crosses a
 // pole (such links are never discontinuities).
 inline int32_t Neighbour(int x, int y, LinkDir d, int width, int height) {
@@ -541,7 +527,7 @@ Discontinuities FindDiscontinuities(const DepthMap& depth, const LabelMap* label
           // Link p -> q in direction `dir` is cut when either end is a kept foreground of it.
           const auto cut = [&](int32_t q, LinkDir dir) {
             return (component[p] >= 0 && (fg_dirs[p] & LinkBit(dir)) != 0) ||
-                   (component[q] >= 0 && (fg_dirs[q] & LinkBit(Opposite(dir))) != 0);
+                   (component[q] >= 0 && (fg_dirs[q] & LinkBit(OppositeLinkDir(dir))) != 0);
           };
           uint8_t bits = 0;
           if (cut(right, kLinkRight)) bits |= LinkBit(kLinkRight);

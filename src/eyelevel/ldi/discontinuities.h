@@ -17,6 +17,13 @@ namespace eyelevel {
 enum LinkDir : uint8_t { kLinkRight = 0, kLinkLeft = 1, kLinkUp = 2, kLinkDown = 3 };
 inline constexpr int kNumLinkDirs = 4;
 inline constexpr uint8_t LinkBit(LinkDir d) { return static_cast<uint8_t>(1u << d); }
+// The opposite direction within the image (over a pole, "up" leads back "up": see Ldi::BackDir).
+inline constexpr LinkDir OppositeLinkDir(LinkDir d) {
+  return d == kLinkRight  ? kLinkLeft
+         : d == kLinkLeft ? kLinkRight
+         : d == kLinkUp   ? kLinkDown
+                          : kLinkUp;
+}
 
 struct DiscontinuityOptions {
   // Two neighbours are a depth discontinuity when the disparity jump |1/d_a - 1/d_b| exceeds

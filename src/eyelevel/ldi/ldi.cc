@@ -13,20 +13,6 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-LinkDir Opposite(LinkDir dir) {
-  switch (dir) {
-    case kLinkRight:
-      return kLinkLeft;
-    case kLinkLeft:
-      return kLinkRight;
-    case kLinkUp:
-      return kLinkDown;
-    case kLinkDown:
-      return kLinkUp;
-  }
-  EL_UNREACHABLE();
-}
-
 std::string SampleName(const LdiSample& s, int32_t index) {
   return "sample " + std::to_string(index) + " (x " + std::to_string(s.x) + ", y " +
          std::to_string(s.y) + ", layer " + std::to_string(s.layer) + ")";
@@ -114,7 +100,7 @@ std::pair<int, int> Ldi::Neighbor(int x, int y, LinkDir dir) const {
 LinkDir Ldi::BackDir(int y, LinkDir dir) const {
   // Over a pole the way back is the same direction: up from row 0 lands on row 0 again.
   if ((dir == kLinkUp && y == 0) || (dir == kLinkDown && y == height_ - 1)) return dir;
-  return Opposite(dir);
+  return OppositeLinkDir(dir);
 }
 
 void Ldi::Link(int32_t a, LinkDir dir, int32_t b) {

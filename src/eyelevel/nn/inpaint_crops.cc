@@ -13,6 +13,7 @@
 
 #include "eyelevel/geometry/perspective.h"
 #include "eyelevel/geometry/sphere.h"
+#include "eyelevel/image/depth_edges.h"
 #include "eyelevel/image/io.h"
 #include "eyelevel/image/resample.h"
 #include "eyelevel/nn/inpaint_net.h"
@@ -185,7 +186,7 @@ std::optional<InpaintCrop> CutCrop(const ViewData& view, const std::vector<int>&
   std::memcpy(depth.data(), crop.depth_m.data(), sizeof(float) * static_cast<size_t>(n));
   ImageU8 context(s, s, 1);
   std::memcpy(context.data(), crop.context.data(), static_cast<size_t>(n));
-  const ImageU8 edges = TrainingContextDepthEdges(depth, context);
+  const ImageU8 edges = ContextDepthEdges(depth, context);
   crop.edges.assign(edges.data(), edges.data() + n);
   return crop;
 }
@@ -410,40 +411,6 @@ InpaintCropSet LoadOrBuildInpaintCrops(const std::filesystem::path& data_dir,
   SaveInpaintCrops(cache, set, options);
   spdlog::info("wrote the crop cache {}", cache.string());
   return set;
-}
-
-ImageU8 TrainingContextDepthEdges(const DepthMap& depth, const ImageU8& context, double max_ratio) {
-  EL_CHECK_EQ(depth.width(), context.width());
-  EL_CHECK_EQ(depth.height(), context.height());
-  const int w = depth.width();
-  const int h = depth.height();
-  ImageU8 edges(w, h, 1, 0);
-  // Same rule as ContextDepthEdges: NaN never forms an edge; +inf (sky) against a finite depth
-  // always does and marks the finite one; the nearer of the two pixels is marked.
-  auto compare = [&](int xa, int ya, int xb, int yb) {
-    if (context.at(xa, ya) == 0 || context.at(xb, yb) == 0) return;
-    const float da = depth.at(xa, ya);
-    const float db = depth.at(xb, yb);
-    if (std::isnan(da) || std::isnan(db)) return;
-    const bool a_nearer = da < db;
-    const double near_m = a_nearer ? da : db;
-    const double far_m = a_nearer ? db : da;
-    if (std::isinf(near_m)) return;
-    if (far_m > near_m * max_ratio) {
-      if (a_nearer) {
-        edges.at(xa, ya) = 1;
-      } else {
-        edges.at(xb, yb) = 1;
-      }
-    }
-  };
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      if (x + 1 < w) compare(x, y, x + 1, y);
-      if (y + 1 < h) compare(x, y, x, y + 1);
-    }
-  }
-  return edges;
 }
 
 void HoleMetricsAccumulator::AddDepth(const InpaintCrop& crop, const float* predicted_depth_m) {

@@ -71,11 +71,6 @@ InpaintCropSet LoadOrBuildInpaintCrops(const std::filesystem::path& data_dir,
                                        const std::filesystem::path& cache,
                                        const InpaintCropOptions& options);
 
-// The network's edge-map input: a private copy of ContextDepthEdges (inpaint/inpainter.h, which
-// nn cannot link: inpaint sits above nn), with the same rule. Keep the two identical.
-ImageU8 TrainingContextDepthEdges(const DepthMap& depth, const ImageU8& context,
-                                  double max_ratio = 1.08);
-
 // Hole metrics over a set of crops. Depth: mean |disparity error| with disparity normalised by
 // the median context depth (the network's scale-free units; sky = 0) and mean absolute relative
 // depth error (each pixel's capped at 1, so a few sky-far guesses do not dominate) over hole

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "eyelevel/image/depth_edges.h"
 #include "eyelevel/nn/inpaint_net.h"
 #include "eyelevel/synth/dataset.h"
 #include "eyelevel/util/error.h"
@@ -127,13 +128,13 @@ TEST(InpaintEncoding, EdgesMarkTheNearerContextPixel) {
   depth.at(2, 0) = 5.0f;
   depth.at(3, 0) = INFINITY;
   ImageU8 context(4, 1, 1, 1);
-  const ImageU8 edges = TrainingContextDepthEdges(depth, context);
+  const ImageU8 edges = ContextDepthEdges(depth, context);
   EXPECT_EQ(edges.at(0, 0), 0);
   EXPECT_EQ(edges.at(1, 0), 1);  // 2 m next to 5 m.
   EXPECT_EQ(edges.at(2, 0), 1);  // 5 m next to the sky.
   EXPECT_EQ(edges.at(3, 0), 0);
   context.at(2, 0) = 0;
-  const ImageU8 no_context = TrainingContextDepthEdges(depth, context);
+  const ImageU8 no_context = ContextDepthEdges(depth, context);
   EXPECT_EQ(no_context.at(1, 0), 0);
 }
 

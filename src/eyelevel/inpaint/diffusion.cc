@@ -211,20 +211,23 @@ void FillHoleColorByDiffusion(InpaintRegion& region) {
   }
 }
 
+void FillHolesDepthByDiffusion(std::span<InpaintRegion> regions) {
+  for (const InpaintRegion& region : regions) region.Check();
+  ParallelFor(0, static_cast<int64_t>(regions.size()),
+              [&](int64_t i) { FillHoleDepthByDiffusion(regions[static_cast<size_t>(i)]); });
+}
+
 }  // namespace internal
 
 namespace {
 
-// First-order fast-marching fill of colour and of disparity; regions run in parallel.
+// Fast-marching fill of disparity (affine) and colour (weighted mean); regions run in parallel.
 class DiffusionInpainter final : public Inpainter {
  public:
   std::string_view name() const override { return "diffusion"; }
 
   void InpaintDepth(std::span<InpaintRegion> regions) const override {
-    for (const InpaintRegion& region : regions) region.Check();
-    ParallelFor(0, static_cast<int64_t>(regions.size()), [&](int64_t i) {
-      internal::FillHoleDepthByDiffusion(regions[static_cast<size_t>(i)]);
-    });
+    internal::FillHolesDepthByDiffusion(regions);
   }
 
   void InpaintColor(std::span<InpaintRegion> regions) const override {

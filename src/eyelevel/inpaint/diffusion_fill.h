@@ -2,6 +2,8 @@
 // exemplar inpainter (its depth, and its colour fallback). Defined in diffusion.cc.
 #pragma once
 
+#include <span>
+
 #include "eyelevel/inpaint/inpainter.h"
 
 namespace eyelevel::internal {
@@ -26,5 +28,9 @@ void FillHoleDepthByDiffusion(InpaintRegion& region);
 // before contribute. Without any context pixel the hole gets kFallbackFillColor grey (logged at
 // debug level).
 void FillHoleColorByDiffusion(InpaintRegion& region);
+
+// Checks every region, then runs FillHoleDepthByDiffusion on them in parallel: the depth pass of
+// both the diffusion and the exemplar inpainter.
+void FillHolesDepthByDiffusion(std::span<InpaintRegion> regions);
 
 }  // namespace eyelevel::internal

@@ -507,10 +507,7 @@ class ExemplarInpainter final : public Inpainter {
   std::string_view name() const override { return "exemplar"; }
 
   void InpaintDepth(std::span<InpaintRegion> regions) const override {
-    for (const InpaintRegion& region : regions) region.Check();
-    ParallelFor(0, static_cast<int64_t>(regions.size()), [&](int64_t i) {
-      internal::FillHoleDepthByDiffusion(regions[static_cast<size_t>(i)]);
-    });
+    internal::FillHolesDepthByDiffusion(regions);
   }
 
   void InpaintColor(std::span<InpaintRegion> regions) const override {

@@ -22,14 +22,8 @@ using testing_util::MakeScene;
 using testing_util::PixelKind;
 using testing_util::Scene;
 
-void Inpaint(const Inpainter& inpainter, InpaintRegion& region) {
-  inpainter.InpaintDepth(std::span<InpaintRegion>(&region, 1));
-  inpainter.InpaintColor(std::span<InpaintRegion>(&region, 1));
-}
-
-bool SameBits(const InpaintRegion& a, const InpaintRegion& b) {
-  return a.color.values() == b.color.values() && a.depth.values() == b.depth.values();
-}
+using testing_util::Inpaint;
+using testing_util::SameBits;
 
 double HolePsnr(const InpaintRegion& region, const ImageF& truth) {
   return Psnr(region.color, truth, MetricMask{&region.hole});

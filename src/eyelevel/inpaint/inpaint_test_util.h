@@ -12,6 +12,7 @@
 #include <cstring>
 #include <functional>
 #include <limits>
+#include <span>
 
 #include "eyelevel/inpaint/inpainter.h"
 
@@ -218,6 +219,17 @@ inline void RepaintUnknown(InpaintRegion& region) {
       region.depth.at(x, y) = 40.0f;
     }
   }
+}
+
+// Runs the depth then the colour pass of `inpainter` on one region.
+inline void Inpaint(const Inpainter& inpainter, InpaintRegion& region) {
+  inpainter.InpaintDepth(std::span<InpaintRegion>(&region, 1));
+  inpainter.InpaintColor(std::span<InpaintRegion>(&region, 1));
+}
+
+// True when two regions hold bit-identical colour and depth.
+inline bool SameBits(const InpaintRegion& a, const InpaintRegion& b) {
+  return a.color.values() == b.color.values() && a.depth.values() == b.depth.values();
 }
 
 }  // namespace eyelevel::testing_util

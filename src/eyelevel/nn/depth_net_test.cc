@@ -7,6 +7,7 @@
 
 #include "eyelevel/geometry/cubemap.h"
 #include "eyelevel/geometry/sphere.h"
+#include "eyelevel/nn/depth_train.h"
 #include "eyelevel/nn/modules.h"
 #include "eyelevel/util/error.h"
 #include "eyelevel/util/temp_dir.h"
@@ -226,6 +227,32 @@ TEST(DepthNetTest, ConfigCheckRejectsBadShapes) {
   EXPECT_NE(ErrorMessage([&] { c.Check(); }).find("stem"), std::string::npos);
   EXPECT_THROW(ParseDepthBranches("both-ish"), Error);
   EXPECT_EQ(ParseDepthBranches("cubemap"), DepthBranches::kCubemap);
+}
+
+TEST(DepthTrainTest, LearningRateIsConstantOrACosineFromLrToLrMin) {
+  DepthTrainOptions o;
+  o.steps = 1000;
+  o.lr = 3e-4;
+  EXPECT_DOUBLE_EQ(DepthLearningRate(o, 0), 3e-4);
+  EXPECT_DOUBLE_EQ(DepthLearningRate(o, 999), 3e-4);
+  o.lr_min = 1e-5;
+  EXPECT_DOUBLE_EQ(DepthLearningRate(o, 0), 3e-4);
+  EXPECT_NEAR(DepthLearningRate(o, 500), 0.5 * (3e-4 + 1e-5), 1e-12);
+  EXPECT_NEAR(DepthLearningRate(o, 1000), 1e-5, 1e-12);
+  for (int step = 1; step <= 1000; ++step) {
+    EXPECT_LE(DepthLearningRate(o, step), DepthLearningRate(o, step - 1)) << step;
+  }
+}
+
+TEST(DepthTrainTest, OptionCheckRejectsAnLrMinAboveLrAndInitWithResume) {
+  DepthTrainOptions o;
+  o.lr_min = 1e-3;
+  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("--lr-min"), std::string::npos);
+  o.lr_min = 1e-5;
+  EXPECT_NO_THROW(o.Check());
+  o.resume = true;
+  o.init = "weights.pt";
+  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("--init"), std::string::npos);
 }
 
 }  // namespace

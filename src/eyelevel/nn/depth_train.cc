@@ -238,9 +238,17 @@ void DepthTrainOptions::Check() const {
   if (steps < 1) throw Error("--steps must be >= 1");
   if (batch < 1 || batch > 64) throw Error("--batch must be in [1, 64]");
   if (!(lr > 0.0 && lr < 1.0)) throw Error("--lr must be in (0, 1)");
+  if (lr_min >= 0.0 && !(lr_min <= lr)) throw Error("--lr-min must be <= --lr");
+  if (resume && !init.empty()) throw Error("--init and --resume exclude each other");
   if (val_every < 1) throw Error("--val-every must be >= 1");
   if (max_val_views < 1) throw Error("--val-views must be >= 1");
   if (!(aux_weight >= 0.0)) throw Error("--aux-weight must be >= 0");
+}
+
+double DepthLearningRate(const DepthTrainOptions& options, int64_t step) {
+  if (options.lr_min < 0.0) return options.lr;
+  const double t = std::clamp(static_cast<double>(step) / options.steps, 0.0, 1.0);
+  return options.lr_min + 0.5 * (options.lr - options.lr_min) * (1.0 + std::cos(M_PI * t));
 }
 
 DepthTrainReport RunDepthTraining(const DepthTrainOptions& options) {
@@ -281,6 +289,15 @@ DepthTrainReport RunDepthTraining(const DepthTrainOptions& options) {
     }
     state >> start_step >> elapsed_before >> best_delta1 >> best_step;
     net = nn::LoadDepthNet(ckpt);
+  } else if (!o.init.empty()) {
+    net = nn::LoadDepthNet(o.init);
+    const nn::DepthNetConfig& c = net->config();
+    if (c.height != config.height || c.branches != config.branches ||
+        c.stem_width != config.stem_width || c.widths != config.widths) {
+      throw Error(o.init.string() +
+                  ": --init weights have another --height, --branches, --stem-width or --widths");
+    }
+    spdlog::info("train depth: initialised from {}", o.init.string());
   }
   net->to(device);
   net->train();
@@ -346,6 +363,10 @@ DepthTrainReport RunDepthTraining(const DepthTrainOptions& options) {
     }
     for (const DepthSample& s : augmented) group.push_back(&s);
     const Batch b = MakeBatch(group, o.height, device);
+    for (auto& group_options : adam.param_groups()) {
+      static_cast<torch::optim::AdamOptions&>(group_options.options())
+          .lr(DepthLearningRate(o, step));
+    }
     adam.zero_grad();
     const torch::Tensor loss = TotalLoss(net->forward(b.rgb), b, o.aux_weight);
     loss.backward();
@@ -354,8 +375,9 @@ DepthTrainReport RunDepthTraining(const DepthTrainOptions& options) {
     ++loss_n;
     ++report.steps_run;
     if ((step + 1) % 50 == 0) {
-      spdlog::info("train depth step {}/{}: loss {:.4f}, {:.2f} s/step", step + 1, o.steps,
-                   loss_sum / loss_n, (elapsed() - elapsed_before) / report.steps_run);
+      spdlog::info("train depth step {}/{}: loss {:.4f}, lr {:.2e}, {:.2f} s/step", step + 1,
+                   o.steps, loss_sum / loss_n, DepthLearningRate(o, step),
+                   (elapsed() - elapsed_before) / report.steps_run);
     }
     if ((step + 1) % o.val_every == 0 || step + 1 == o.steps) validate_and_checkpoint(step + 1);
   }

@@ -44,20 +44,25 @@ struct DepthTrainOptions {
   int height = 128;                // Network input rows (a multiple of 64).
   int stem_width = 32;
   std::vector<int64_t> widths = {48, 64, 96, 128};
-  int steps = 3000;         // Optimizer steps in total (a resumed run continues to this).
-  int batch = 4;            // Panoramas per step.
-  double lr = 3e-4;         // Adam learning rate, as the paper (constant).
-  uint64_t seed = 1;        // Seeds initialisation, batch order and augmentation.
-  bool resume = false;      // Continue from work_dir's checkpoint.
-  int val_every = 250;      // Validation + checkpoint period in steps.
-  int val_scenes = 8;       // Last scenes held out for validation.
-  int max_scenes = 0;       // Use at most this many scenes (0 = all).
-  int max_val_views = 64;   // Validation views used (the first ones).
-  double aux_weight = 0.5;  // Weight of each branch's own depth loss (the fused one has 1).
+  int steps = 3000;            // Optimizer steps in total (a resumed run continues to this).
+  int batch = 4;               // Panoramas per step.
+  double lr = 3e-4;            // Adam learning rate, as the paper.
+  double lr_min = -1.0;        // < 0: constant lr; else cosine decay from lr to lr_min over steps.
+  uint64_t seed = 1;           // Seeds initialisation, batch order and augmentation.
+  bool resume = false;         // Continue from work_dir's checkpoint.
+  std::filesystem::path init;  // Start from these weights (fresh optimizer); empty = random.
+  int val_every = 250;         // Validation + checkpoint period in steps.
+  int val_scenes = 8;          // Last scenes held out for validation.
+  int max_scenes = 0;          // Use at most this many scenes (0 = all).
+  int max_val_views = 64;      // Validation views used (the first ones).
+  double aux_weight = 0.5;     // Weight of each branch's own depth loss (the fused one has 1).
 
   // Throws Error on bad values (naming the option).
   void Check() const;
 };
+
+// Learning rate at `step` of a run of `options.steps`: constant, or cosine from lr to lr_min.
+double DepthLearningRate(const DepthTrainOptions& options, int64_t step);
 
 // Validation numbers of one evaluation.
 struct DepthValidation {

@@ -165,9 +165,17 @@ void AddDepthSubcommand(CLI::App& train) {
   cmd->add_option("--batch", o->batch, "Panoramas per step")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
-  cmd->add_option("--lr", o->lr, "Adam learning rate (constant; the paper's 3e-4)")
+  cmd->add_option("--lr", o->lr, "Adam learning rate (the paper's 3e-4)")
       ->check(CLI::Range(1e-7, 1.0))
       ->capture_default_str();
+  cmd->add_option("--lr-min", o->lr_min,
+                  "Decay the learning rate from --lr to this along a cosine over --steps "
+                  "(default: constant --lr)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--init", o->init,
+                  "Start from these weights (same architecture options) with a fresh optimizer, "
+                  "e.g. to train models/depth_net.pt longer")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--seed", o->seed, "Seed of initialisation, batch order and augmentation")
       ->capture_default_str();
   cmd->add_flag("--resume", o->resume,

@@ -46,7 +46,8 @@ endif()
 include(cmake/EyelevelModule.cmake)
 
 # Modules in layering order (DESIGN.md): each folder only includes the ones above it.
-foreach(module util geometry image metrics synth nn depth inpaint ldi render pipeline tools)
+foreach(module util geometry image metrics synth nn depth inpaint ldi render export serve pipeline
+               tools)
   add_subdirectory(src/eyelevel/${module})
 endforeach()
 add_subdirectory(examples)

@@ -8,6 +8,7 @@
 #include "eyelevel/depth/estimator.h"
 #include "eyelevel/depth/level.h"
 #include "eyelevel/depth/pano_pose.h"
+#include "eyelevel/export/gltf_export.h"
 #include "eyelevel/geometry/sphere.h"
 #include "eyelevel/image/resample.h"
 #include "eyelevel/ldi/ldi_io.h"
@@ -75,8 +76,19 @@ void AdaptOptions::Check() const {
     throw Error(depth_out.string() + ": depth output must be an .exr file");
   }
   for (const PerspectiveCamera& camera : perspectives) camera.Check();
-  if (method == AdaptMethod::kParallax && (!ldi_out.empty() || !labels.empty())) {
-    throw Error("--labels and --ldi-out need --method ldi");
+  if (method == AdaptMethod::kParallax &&
+      (!ldi_out.empty() || !labels.empty() || !export_glb.empty())) {
+    throw Error("--labels, --ldi-out and --export-glb need --method ldi");
+  }
+  if (!export_glb.empty()) {
+    if (!capture_height_m) {
+      throw Error("--export-glb needs --capture-height-m (it places the scene's floor at y = 0)");
+    }
+    GltfExportOptions g;
+    g.output = export_glb;
+    g.capture_height_m = capture_height_m;
+    g.mesh = export_mesh;
+    g.Check();
   }
   ldi.Check();
 }
@@ -337,8 +349,25 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
       meta.source = options.input.string();
       meta.inpainter = std::string(inpainter->name());
       meta.max_shift_m = build.max_shift_m;
+      meta.capture_height_m = options.capture_height_m;
       SaveLdi(options.ldi_out, ldi, meta);
       report.written.push_back(options.ldi_out);
+    }
+    if (!options.export_glb.empty()) {
+      ScopedTimer export_timer("export glTF");
+      LdiMetadata meta;
+      meta.source = options.input.string();
+      meta.inpainter = std::string(inpainter->name());
+      meta.capture_height_m = options.capture_height_m;
+      GltfExportOptions g;
+      g.output = options.export_glb;
+      g.capture_height_m = options.capture_height_m;
+      g.mesh = options.export_mesh;
+      const GltfExportReport exported = ExportLdiGltf(ldi, meta, g);
+      spdlog::info("exported {} ({} triangles) and {}", exported.glb.string(), exported.triangles,
+                   exported.manifest.string());
+      report.written.push_back(exported.glb);
+      report.written.push_back(exported.manifest);
     }
     LdiRenderOptions render;
     render.shift_m = options.shift_m;

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "eyelevel/depth/floor_fit.h"
+#include "eyelevel/export/ldi_mesh.h"
 #include "eyelevel/geometry/perspective.h"
 #include "eyelevel/image/io.h"
 #include "eyelevel/inpaint/inpainter.h"
@@ -47,6 +48,10 @@ struct AdaptOptions {
   std::filesystem::path estimated_depth_out;  // Optional: EXR of the estimated input depth.
   LdiBuildOptions ldi;            // LDI construction (max_shift_m grows to cover the shift).
   std::filesystem::path ldi_out;  // Optional: also save the built LDI folder here.
+  // Optional: also export the LDI as a glTF binary (+ manifest) for the web / VR viewer; needs
+  // capture_height_m (the scene's floor is placed at y = 0).
+  std::filesystem::path export_glb;
+  LdiMeshOptions export_mesh;     // Mesh options of that export (capture height filled in).
   double max_depth_slope = 20.0;  // Parallax discontinuity threshold, see ParallaxOptions.
   int width = 0;                  // Output panorama size; 0 x 0 = the input size.
   int height = 0;

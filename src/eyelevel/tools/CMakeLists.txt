@@ -1,7 +1,7 @@
 add_executable(eyelevel eyelevel.cc adapt_command.cc compare_command.cc estimate_command.cc
                synth_command.cc eval_command.cc
-               ldi_command.cc train_command.cc parse.cc)
-target_link_libraries(eyelevel PRIVATE eyelevel_pipeline eyelevel_synth eyelevel_nn CLI11::CLI11 opencv_core eyelevel_warnings)
+               ldi_command.cc train_command.cc export_command.cc serve_command.cc parse.cc)
+target_link_libraries(eyelevel PRIVATE eyelevel_pipeline eyelevel_serve eyelevel_synth eyelevel_nn CLI11::CLI11 opencv_core eyelevel_warnings)
 target_include_directories(eyelevel PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 if(EYELEVEL_BUILD_TESTS)

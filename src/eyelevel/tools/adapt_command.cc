@@ -80,6 +80,9 @@ void RegisterAdaptCommand(CLI::App& app) {
   cmd->add_option("--ldi-out", o.ldi_out,
                   "Also save the built LDI folder (render more heights with `eyelevel ldi "
                   "render`)");
+  cmd->add_option("--export-glb", o.export_glb,
+                  "Also export the LDI as a glTF binary (+ NAME.json manifest) for the web / VR "
+                  "viewer (`eyelevel serve`); needs --capture-height-m");
   AddAdaptLdiOptions(cmd, o.ldi);
   cmd->add_option(
          "--max-depth-slope", o.max_depth_slope,

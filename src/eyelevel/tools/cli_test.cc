@@ -271,13 +271,21 @@ TEST_F(CliTest, HelpDocumentsEveryOption) {
                              "--edge-disparity-jump",
                              "--min-edge-px",
                              "--labels-out",
-                             "--estimated-depth-out"}) {
+                             "--estimated-depth-out",
+                             "--export-glb"}) {
     EXPECT_NE(r.output.find(option), std::string::npos) << option;
   }
   const RunResult top = RunEyelevel("--help");
   EXPECT_NE(top.output.find("adapt"), std::string::npos);
   EXPECT_NE(top.output.find("compare"), std::string::npos);
   EXPECT_NE(top.output.find("estimate"), std::string::npos);
+  EXPECT_NE(top.output.find("export"), std::string::npos);
+  EXPECT_NE(top.output.find("serve"), std::string::npos);
+  const RunResult exp = RunEyelevel("export --help");
+  for (const char* option :
+       {"--output", "--capture-height-m", "--simplify-px", "--max-block-px", "--sky-radius-m"}) {
+    EXPECT_NE(exp.output.find(option), std::string::npos) << option;
+  }
 }
 
 TEST_F(CliTest, ReducedBenchSetSynthesizesAndEvaluates) {
@@ -427,6 +435,61 @@ TEST_F(CliTest, LdiBadInputs) {
       RunEyelevel("ldi render " + Path("s.ldi") + " --sweep 1.9:1.4:0.01 -o " + Path("v"));
   EXPECT_NE(bad_sweep.exit_code, 0);
   EXPECT_NE(bad_sweep.output.find("FIRST <= LAST"), std::string::npos) << bad_sweep.output;
+}
+
+TEST_F(CliTest, ExportWritesAGlbAndAManifestForTheViewer) {
+  ASSERT_EQ(RunEyelevel("ldi build " + Path("pano.png") + " --depth " + Path("depth.exr") +
+                        " --inpaint diffusion --capture-height-m 1.4 -o " + Path("scene.ldi"))
+                .exit_code,
+            0);
+  const RunResult r = RunEyelevel("export " + Path("scene.ldi") + " -o " + Path("scene.glb"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("triangles"), std::string::npos) << r.output;
+  // A glTF binary: the "glTF" magic, version 2, and the total length in its 12-byte header.
+  std::ifstream glb(Path("scene.glb"), std::ios::binary);
+  std::array<uint32_t, 3> header{};
+  glb.read(reinterpret_cast<char*>(header.data()), sizeof(header));
+  EXPECT_EQ(header[0], 0x46546C67u);
+  EXPECT_EQ(header[1], 2u);
+  EXPECT_EQ(header[2], fs::file_size(Path("scene.glb")));
+  std::ifstream in(Path("scene.json"));
+  const nlohmann::json manifest = nlohmann::json::parse(in);
+  EXPECT_EQ(manifest.at("format"), "eyelevel-scene");
+  EXPECT_DOUBLE_EQ(manifest.at("capture_height_m").get<double>(), 1.4);
+  EXPECT_EQ(manifest.at("glb"), "scene.glb");
+  EXPECT_GT(manifest.at("triangles").get<int64_t>(), 1000);
+
+  // The same scene straight from adapt.
+  const RunResult adapt =
+      RunEyelevel("adapt " + Path("pano.png") + " --depth " + Path("depth.exr") +
+                  " --inpaint diffusion " + "--capture-height-m 1.4 --eye-height-m 1.6 -o " +
+                  Path("out.png") + " --export-glb " + Path("adapted.glb"));
+  ASSERT_EQ(adapt.exit_code, 0) << adapt.output;
+  EXPECT_TRUE(fs::is_regular_file(Path("adapted.glb")));
+  EXPECT_TRUE(fs::is_regular_file(Path("adapted.json")));
+}
+
+TEST_F(CliTest, ExportBadInputs) {
+  ExpectAdaptError("--depth " + Path("depth.exr") + " --shift-m 0.1 -o " + Path("o.png") +
+                       " --export-glb " + Path("o.glb") + " " + Path("pano.png"),
+                   "--export-glb needs --capture-height-m");
+  const RunResult missing = RunEyelevel("export " + Path("nothing.ldi") + " -o " + Path("x.glb"));
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.output.find("nothing.ldi"), std::string::npos) << missing.output;
+  ASSERT_EQ(RunEyelevel("ldi build " + Path("pano.png") + " --depth " + Path("depth.exr") +
+                        " --inpaint diffusion -o " + Path("s.ldi"))
+                .exit_code,
+            0);
+  const RunResult no_height = RunEyelevel("export " + Path("s.ldi") + " -o " + Path("x.glb"));
+  EXPECT_NE(no_height.exit_code, 0);
+  EXPECT_NE(no_height.output.find("--capture-height-m"), std::string::npos) << no_height.output;
+  EXPECT_EQ(CountLines(no_height.output), 1) << no_height.output;
+  const RunResult bad_ext =
+      RunEyelevel("export " + Path("s.ldi") + " --capture-height-m 1.4 -o " + Path("x.gltf"));
+  EXPECT_NE(bad_ext.exit_code, 0);
+  EXPECT_NE(bad_ext.output.find(".glb"), std::string::npos) << bad_ext.output;
+  EXPECT_FALSE(fs::exists(Path("x.glb")));
+  EXPECT_FALSE(fs::exists(Path("x.json")));
 }
 
 TEST_F(CliTest, UnknownSubcommandFails) {

@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "eyelevel/export/ldi_mesh.h"
 #include "eyelevel/ldi/builder.h"
 
 namespace eyelevel {
@@ -15,8 +16,13 @@ void RegisterEvalCommand(CLI::App& app);
 void RegisterTrainCommand(CLI::App& app);
 void RegisterLdiCommand(CLI::App& app);
 void RegisterEstimateCommand(CLI::App& app);
+void RegisterExportCommand(CLI::App& app);
+void RegisterServeCommand(CLI::App& app);
 
 // Adds the LDI construction options shared by `adapt` and `ldi build` to `cmd`.
 void AddAdaptLdiOptions(CLI::App* cmd, LdiBuildOptions& options);
+
+// Adds the glTF mesh options shared by `export` and `adapt --export-glb` to `cmd`.
+void AddGltfMeshOptions(CLI::App* cmd, LdiMeshOptions& mesh);
 
 }  // namespace eyelevel

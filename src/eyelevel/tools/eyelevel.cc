@@ -32,6 +32,8 @@ int main(int argc, char** argv) {
   eyelevel::RegisterSynthCommand(app);
   eyelevel::RegisterEvalCommand(app);
   eyelevel::RegisterLdiCommand(app);
+  eyelevel::RegisterExportCommand(app);
+  eyelevel::RegisterServeCommand(app);
   eyelevel::RegisterTrainCommand(app);
   app.parse_complete_callback([&] {
     eyelevel::SetVerbosity(quiet     ? eyelevel::Verbosity::kQuiet

@@ -1,0 +1,257 @@
+#include "eyelevel/export/gltf_export.h"
+
+#define TINYGLTF_IMPLEMENTATION
+#include <tiny_gltf.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "eyelevel/util/error.h"
+#include "eyelevel/util/fs.h"
+
+namespace eyelevel {
+namespace {
+
+namespace fs = std::filesystem;
+
+// glTF enums (glTF 2.0 specification, section 5).
+constexpr int kArrayBuffer = 34962;
+constexpr int kElementArrayBuffer = 34963;
+constexpr int kLinear = 9729;
+constexpr int kRepeat = 10497;
+constexpr int kClampToEdge = 33071;
+constexpr char kUnlit[] = "KHR_materials_unlit";
+
+// Appends `bytes` to the single buffer (4-byte aligned) and returns a view of them.
+int AddBufferView(tinygltf::Model& model, const void* bytes, size_t size, int target) {
+  std::vector<unsigned char>& data = model.buffers[0].data;
+  while (data.size() % 4 != 0) data.push_back(0);
+  tinygltf::BufferView view;
+  view.buffer = 0;
+  view.byteOffset = data.size();
+  view.byteLength = size;
+  view.target = target;
+  const auto* p = static_cast<const unsigned char*>(bytes);
+  data.insert(data.end(), p, p + size);
+  model.bufferViews.push_back(view);
+  return static_cast<int>(model.bufferViews.size()) - 1;
+}
+
+int AddAccessor(tinygltf::Model& model, int view, int component, int type, size_t count) {
+  tinygltf::Accessor accessor;
+  accessor.bufferView = view;
+  accessor.componentType = component;
+  accessor.type = type;
+  accessor.count = count;
+  model.accessors.push_back(accessor);
+  return static_cast<int>(model.accessors.size()) - 1;
+}
+
+std::vector<unsigned char> EncodePng(const ImageU8& rgb) {
+  cv::Mat image(rgb.height(), rgb.width(), CV_8UC3, const_cast<uint8_t*>(rgb.pixel(0, 0)));
+  cv::Mat bgr;
+  cv::cvtColor(image, bgr, cv::COLOR_RGB2BGR);
+  std::vector<unsigned char> png;
+  if (!cv::imencode(".png", bgr, png, {cv::IMWRITE_PNG_COMPRESSION, 6})) {
+    throw Error("PNG encoding of a layer texture failed");
+  }
+  return png;
+}
+
+// Adds layer `k` as a mesh with its texture, material and node.
+void AddLayer(tinygltf::Model& model, const LayerMesh& layer, int k) {
+  const std::string name = "layer_" + std::to_string(k);
+  // Geometry.
+  const int positions =
+      AddAccessor(model,
+                  AddBufferView(model, layer.positions.data(),
+                                layer.positions.size() * sizeof(float), kArrayBuffer),
+                  TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, layer.positions.size() / 3);
+  std::vector<double> lo(3, std::numeric_limits<double>::infinity()),
+      hi(3, -std::numeric_limits<double>::infinity());
+  for (size_t i = 0; i < layer.positions.size(); ++i) {
+    lo[i % 3] = std::min<double>(lo[i % 3], layer.positions[i]);
+    hi[i % 3] = std::max<double>(hi[i % 3], layer.positions[i]);
+  }
+  model.accessors[positions].minValues = lo;
+  model.accessors[positions].maxValues = hi;
+  const int uvs = AddAccessor(
+      model, AddBufferView(model, layer.uvs.data(), layer.uvs.size() * sizeof(float), kArrayBuffer),
+      TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, layer.uvs.size() / 2);
+  const int indices =
+      AddAccessor(model,
+                  AddBufferView(model, layer.indices.data(),
+                                layer.indices.size() * sizeof(uint32_t), kElementArrayBuffer),
+                  TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, layer.indices.size());
+
+  // Texture (PNG in the binary chunk), unlit double-sided material.
+  const std::vector<unsigned char> png = EncodePng(layer.texture);
+  tinygltf::Image image;
+  image.name = name;
+  image.mimeType = "image/png";
+  image.bufferView = AddBufferView(model, png.data(), png.size(), 0);
+  model.bufferViews.back().target = 0;
+  model.images.push_back(image);
+  tinygltf::Texture texture;
+  texture.sampler = 0;
+  texture.source = static_cast<int>(model.images.size()) - 1;
+  model.textures.push_back(texture);
+  tinygltf::Material material;
+  material.name = name;
+  material.doubleSided = true;
+  material.pbrMetallicRoughness.baseColorTexture.index =
+      static_cast<int>(model.textures.size()) - 1;
+  material.pbrMetallicRoughness.metallicFactor = 0.0;
+  material.pbrMetallicRoughness.roughnessFactor = 1.0;
+  material.extensions[kUnlit] = tinygltf::Value(tinygltf::Value::Object());
+  model.materials.push_back(material);
+
+  tinygltf::Primitive primitive;
+  primitive.attributes["POSITION"] = positions;
+  primitive.attributes["TEXCOORD_0"] = uvs;
+  primitive.indices = indices;
+  primitive.material = static_cast<int>(model.materials.size()) - 1;
+  primitive.mode = TINYGLTF_MODE_TRIANGLES;
+  tinygltf::Mesh mesh;
+  mesh.name = name;
+  mesh.primitives.push_back(primitive);
+  model.meshes.push_back(mesh);
+  tinygltf::Node node;
+  node.name = name;
+  node.mesh = static_cast<int>(model.meshes.size()) - 1;
+  model.nodes.push_back(node);
+}
+
+std::string GeneratorName() { return std::string("eyelevel ") + EYELEVEL_VERSION; }
+
+}  // namespace
+
+void GltfExportOptions::Check() const {
+  if (output.empty()) throw Error("an output .glb path is required (-o)");
+  if (LowerExtension(output) != ".glb") {
+    throw Error(output.string() + ": the output must be a .glb file");
+  }
+  if (capture_height_m && !(*capture_height_m > 0.0 && *capture_height_m < 100.0)) {
+    throw Error("--capture-height-m must be in (0, 100) m");
+  }
+  LdiMeshOptions m = mesh;
+  m.capture_height_m = capture_height_m.value_or(1.0);
+  m.Check();
+}
+
+fs::path SceneManifestPath(const fs::path& glb) {
+  fs::path manifest = glb;
+  manifest.replace_extension(".json");
+  return manifest;
+}
+
+GltfExportReport ExportLdiGltf(const Ldi& ldi, const LdiMetadata& metadata,
+                               const GltfExportOptions& options) {
+  options.Check();
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::optional<double> height =
+      options.capture_height_m ? options.capture_height_m : metadata.capture_height_m;
+  if (!height) {
+    throw Error(
+        "the LDI stores no capture height: pass --capture-height-m (the camera's height above "
+        "the floor, which places the scene's floor at y = 0)");
+  }
+  LdiMeshOptions mesh_options = options.mesh;
+  mesh_options.capture_height_m = *height;
+  const LdiMesh mesh = BuildLdiMesh(ldi, mesh_options);
+
+  // Model: one scene, one node + mesh + texture per non-empty layer.
+  tinygltf::Model model;
+  model.asset.version = "2.0";
+  model.asset.generator = GeneratorName();
+  model.extensionsUsed.push_back(kUnlit);
+  model.buffers.emplace_back();
+  tinygltf::Sampler sampler;
+  sampler.magFilter = kLinear;
+  sampler.minFilter = kLinear;
+  sampler.wrapS = kRepeat;
+  sampler.wrapT = kClampToEdge;
+  model.samplers.push_back(sampler);
+  tinygltf::Scene scene;
+  scene.name = fs::path(options.output).stem().string();
+  GltfExportReport report;
+  for (size_t k = 0; k < mesh.layers.size(); ++k) {
+    const LayerMesh& layer = mesh.layers[k];
+    report.triangles_per_layer.push_back(layer.num_triangles());
+    report.vertices += layer.num_vertices();
+    if (layer.num_triangles() == 0) continue;
+    AddLayer(model, layer, static_cast<int>(k));
+    scene.nodes.push_back(static_cast<int>(model.nodes.size()) - 1);
+  }
+  model.scenes.push_back(scene);
+  model.defaultScene = 0;
+  report.triangles = mesh.num_triangles();
+  report.full_resolution_triangles = mesh.full_resolution_triangles;
+  tinygltf::Value::Object extras;
+  extras["capture_height_m"] = tinygltf::Value(*height);
+  extras["sky_radius_m"] = tinygltf::Value(mesh_options.sky_radius_m);
+  extras["ldi_width"] = tinygltf::Value(ldi.width());
+  extras["ldi_height"] = tinygltf::Value(ldi.height());
+  model.asset.extras = tinygltf::Value(extras);
+
+  // Files: the binary, then the manifest that points at it.
+  report.glb = options.output;
+  report.manifest = SceneManifestPath(options.output);
+  WriteAtomically(report.glb, [&](const fs::path& tmp) {
+    tinygltf::TinyGLTF writer;
+    if (!writer.WriteGltfSceneToFile(&model, tmp.string(), /*embedImages=*/true,
+                                     /*embedBuffers=*/true, /*prettyPrint=*/false,
+                                     /*writeBinary=*/true)) {
+      throw Error(report.glb.string() + ": could not write the glTF binary");
+    }
+  });
+  report.glb_bytes = static_cast<int64_t>(fs::file_size(report.glb));
+  nlohmann::json manifest = {
+      {"format", kSceneManifestFormat},
+      {"version", kSceneManifestVersion},
+      {"name", scene.name},
+      {"glb", report.glb.filename().string()},
+      {"capture_height_m", *height},
+      {"units", "m"},
+      {"up", "+Y"},
+      {"forward", "-Z"},
+      {"origin", "floor below the capture position"},
+      {"sky_radius_m", mesh_options.sky_radius_m},
+      {"ldi_width", ldi.width()},
+      {"ldi_height", ldi.height()},
+      {"layers", ldi.num_layers()},
+      {"triangles", report.triangles},
+      {"triangles_per_layer", report.triangles_per_layer},
+      {"full_resolution_triangles", report.full_resolution_triangles},
+      {"simplify_tolerance_px", mesh_options.simplify_tolerance_px},
+      {"source", options.source.empty() ? metadata.source : options.source},
+      {"ldi_source", metadata.source},
+      {"inpainter", metadata.inpainter},
+      {"generator", GeneratorName()},
+  };
+  WriteAtomically(report.manifest, [&](const fs::path& tmp) {
+    std::ofstream out(tmp);
+    out << manifest.dump(2) << "\n";
+    if (!out) throw Error(report.manifest.string() + ": could not write the manifest");
+  });
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+GltfExportReport ExportLdiFolderGltf(const fs::path& ldi_dir, const GltfExportOptions& options) {
+  options.Check();
+  LdiMetadata metadata;
+  const Ldi ldi = LoadLdi(ldi_dir, &metadata);
+  GltfExportOptions o = options;
+  if (o.source.empty()) o.source = ldi_dir.string();
+  return ExportLdiGltf(ldi, metadata, o);
+}
+
+}  // namespace eyelevel

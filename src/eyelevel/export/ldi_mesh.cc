@@ -1,0 +1,380 @@
+#include "eyelevel/export/ldi_mesh.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "eyelevel/geometry/sphere.h"
+#include "eyelevel/image/io.h"
+#include "eyelevel/util/error.h"
+
+namespace eyelevel {
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+
+// Samples as mesh corners: indices into the LDI, or apex vertices of the pole caps (indices
+// >= the LDI's sample count, into `apexes`).
+struct Apex {
+  Vec3 position;
+  double u = 0.0, v = 0.0;
+  int layer = 0;
+};
+
+struct Triangle {
+  std::array<int64_t, 3> corner{};
+};
+
+class MeshBuilder {
+ public:
+  MeshBuilder(const Ldi& ldi, const LdiMeshOptions& options)
+      : ldi_(ldi),
+        options_(options),
+        w_(ldi.width()),
+        h_(ldi.height()),
+        n_(static_cast<int64_t>(ldi.num_samples())),
+        eye_(0.0, options.capture_height_m, 0.0) {
+    positions_.resize(static_cast<size_t>(n_));
+    for (int64_t i = 0; i < n_; ++i) {
+      const LdiSample& s = ldi_.sample(static_cast<int32_t>(i));
+      const Vec3 dir = EquirectPixelToDirection(s.x, s.y, w_, h_);
+      const double r = std::isfinite(s.depth_m) ? s.depth_m : options_.sky_radius_m;
+      positions_[static_cast<size_t>(i)] = eye_ + r * dir;
+    }
+    triangles_.resize(static_cast<size_t>(ldi.num_layers()));
+  }
+
+  LdiMesh Build() {
+    std::vector<uint8_t> in_block(static_cast<size_t>(w_) * h_, 0);
+    if (options_.simplify_tolerance_px > 0.0 && options_.max_block_px >= 4) {
+      const int k = std::min(options_.max_block_px, LargestBlock());
+      if (k >= 4) {
+        for (int y0 = 0; y0 + k <= h_ - 1; y0 += k) {
+          for (int x0 = 0; x0 + k <= w_; x0 += k) TryBlock(x0, y0, k, in_block);
+        }
+      }
+    }
+    EmitCells(in_block);
+    EmitPoleCaps();
+    LdiMesh mesh;
+    mesh.full_resolution_triangles = full_resolution_triangles_;
+    mesh.layers.resize(triangles_.size());
+    std::vector<int32_t> vertex_of(static_cast<size_t>(2 * n_), -1);
+    for (size_t k = 0; k < triangles_.size(); ++k) {
+      mesh.layers[k] = MakeLayer(static_cast<int>(k), vertex_of, mesh.texel_conflicts);
+    }
+    return mesh;
+  }
+
+ private:
+  const LdiSample& S(int32_t i) const { return ldi_.sample(i); }
+  int32_t Link(int32_t i, LinkDir dir) const { return S(i).link[static_cast<int>(dir)]; }
+  int32_t Pixel(int x, int y) const { return static_cast<int32_t>(y * w_ + (x % w_)); }
+
+  // Blocks must leave room for the seam rule of MakeLayer (a triangle spanning more than half
+  // the width crosses the seam).
+  int LargestBlock() const {
+    int k = 4;
+    while (2 * k <= options_.max_block_px && 2 * k <= w_ / 4) k *= 2;
+    return k <= w_ / 4 ? k : 0;
+  }
+
+  // Right and down neighbours of a sample within the pixel quad (no pole crossing).
+  int32_t Right(int32_t i) const { return Link(i, kLinkRight); }
+  int32_t Down(int32_t i) const { return S(i).y + 1 < h_ ? Link(i, kLinkDown) : -1; }
+  int32_t Up(int32_t i) const { return S(i).y > 0 ? Link(i, kLinkUp) : -1; }
+  int32_t Left(int32_t i) const { return Link(i, kLinkLeft); }
+
+  // Layer-0 cell (x, y) with all four links between its captured samples.
+  bool FullLayer0Cell(int x, int y) const {
+    const int32_t a = Pixel(x, y), b = Pixel(x + 1, y), c = Pixel(x, y + 1),
+                  d = Pixel(x + 1, y + 1);
+    return Right(a) == b && Down(a) == c && Down(b) == d && Right(c) == d;
+  }
+
+  // Corner (sample) of a block's border polygon, walked counter-clockwise as seen from the eye:
+  // down the left side, right along the bottom, up the right side, left along the top.
+  std::array<int, 2> BorderPoint(int x0, int y0, int k, int i) const {
+    if (i < k) return {x0, y0 + i};
+    if (i < 2 * k) return {x0 + (i - k), y0 + k};
+    if (i < 3 * k) return {x0 + k, y0 + k - (i - 2 * k)};
+    return {x0 + k - (i - 3 * k), y0};
+  }
+
+  // The fan triangle of a block holding pixel point (px, py): border index i of its first
+  // border corner and the barycentric weights of (centre, border i, border i + 1).
+  struct FanHit {
+    int i = 0;
+    double wm = 0, w0 = 0, w1 = 0;
+  };
+  FanHit LocateInFan(int x0, int y0, int k, double px, double py) const {
+    const double mx = x0 + 0.5 * k, my = y0 + 0.5 * k;
+    for (int i = 0; i < 4 * k; ++i) {
+      const auto p0 = BorderPoint(x0, y0, k, i), p1 = BorderPoint(x0, y0, k, (i + 1) % (4 * k));
+      const double ax = p0[0] - mx, ay = p0[1] - my, bx = p1[0] - mx, by = p1[1] - my;
+      const double qx = px - mx, qy = py - my;
+      const double det = ax * by - ay * bx;
+      const double w0 = (qx * by - qy * bx) / det, w1 = (ax * qy - ay * qx) / det;
+      constexpr double kEps = -1e-9;
+      if (w0 >= kEps && w1 >= kEps && w0 + w1 <= 1.0 - kEps) return {i, 1.0 - w0 - w1, w0, w1};
+    }
+    return {0, 1.0, 0.0, 0.0};  // The centre itself.
+  }
+
+  // Accepts the k x k block at (x0, y0) as one fan when all its cells are fully linked layer-0
+  // quads and every interior sample lies within the tolerance of the fan; else tries its four
+  // quarters. Blocks below 4 pixels are left to the per-cell triangulation.
+  void TryBlock(int x0, int y0, int k, std::vector<uint8_t>& in_block) {
+    if (k < 4) return;
+    bool full = true;
+    for (int y = y0; y < y0 + k && full; ++y) {
+      for (int x = x0; x < x0 + k && full; ++x) full = FullLayer0Cell(x, y);
+    }
+    if (full && FanFits(x0, y0, k)) {
+      for (int y = y0; y < y0 + k; ++y) {
+        for (int x = x0; x < x0 + k; ++x) in_block[static_cast<size_t>(y) * w_ + x] = 1;
+      }
+      const int64_t centre = Pixel(x0 + k / 2, y0 + k / 2);
+      for (int i = 0; i < 4 * k; ++i) {
+        const auto p0 = BorderPoint(x0, y0, k, i), p1 = BorderPoint(x0, y0, k, (i + 1) % (4 * k));
+        triangles_[0].push_back({{centre, Pixel(p0[0], p0[1]), Pixel(p1[0], p1[1])}});
+      }
+      full_resolution_triangles_ += 2LL * k * k;
+      return;
+    }
+    const int half = k / 2;
+    if (half < 4) return;
+    TryBlock(x0, y0, half, in_block);
+    TryBlock(x0 + half, y0, half, in_block);
+    TryBlock(x0, y0 + half, half, in_block);
+    TryBlock(x0 + half, y0 + half, half, in_block);
+  }
+
+  bool FanFits(int x0, int y0, int k) const {
+    const double tolerance_rad = options_.simplify_tolerance_px * kTwoPi / w_;
+    const Vec3& centre = positions_[static_cast<size_t>(Pixel(x0 + k / 2, y0 + k / 2))];
+    for (int y = y0 + 1; y < y0 + k; ++y) {
+      for (int x = x0 + 1; x < x0 + k; ++x) {
+        if (x == x0 + k / 2 && y == y0 + k / 2) continue;
+        const FanHit hit = LocateInFan(x0, y0, k, x, y);
+        const auto p0 = BorderPoint(x0, y0, k, hit.i);
+        const auto p1 = BorderPoint(x0, y0, k, (hit.i + 1) % (4 * k));
+        const Vec3 fan = hit.wm * centre + hit.w0 * positions_[Pixel(p0[0], p0[1])] +
+                         hit.w1 * positions_[Pixel(p1[0], p1[1])];
+        const Vec3& actual = positions_[static_cast<size_t>(Pixel(x, y))];
+        if ((fan - actual).norm() > tolerance_rad * (actual - eye_).norm()) return false;
+      }
+    }
+    return true;
+  }
+
+  int Layer(int64_t corner) const {
+    return corner < n_ ? S(static_cast<int32_t>(corner)).layer
+                       : apexes_[static_cast<size_t>(corner - n_)].layer;
+  }
+
+  void Emit(int64_t a, int64_t b, int64_t c) {
+    const int layer = std::max({Layer(a), Layer(b), Layer(c)});
+    triangles_[static_cast<size_t>(layer)].push_back({{a, b, c}});
+    ++full_resolution_triangles_;
+  }
+
+  // The linked pixel quads of every layer (a b / c d): triangles a-c-d and a-d-b where their two
+  // links exist; where neither does, a-c-b or c-d-b when their two links do. So a triangle never
+  // spans a cut link, and no quad gets two overlapping triangles.
+  void EmitCells(const std::vector<uint8_t>& in_block) {
+    for (int32_t a = 0; a < static_cast<int32_t>(n_); ++a) {
+      const LdiSample& s = S(a);
+      if (s.y + 1 >= h_) continue;
+      if (s.layer == 0 && in_block[static_cast<size_t>(s.y) * w_ + s.x]) continue;
+      const int32_t b = Right(a), c = Down(a);
+      const int32_t bd = b >= 0 ? Down(b) : -1, cr = c >= 0 ? Right(c) : -1;
+      if (c >= 0 && cr >= 0) Emit(a, c, cr);
+      if (b >= 0 && bd >= 0) Emit(a, bd, b);
+      if (b >= 0 && c >= 0 && bd < 0 && cr < 0) Emit(a, c, b);
+    }
+    // The lower-right triangle of quads whose upper-left corner is cut from both neighbours.
+    for (int32_t d = 0; d < static_cast<int32_t>(n_); ++d) {
+      if (S(d).y == 0) continue;
+      const int32_t b = Up(d), c = Left(d);
+      if (b < 0 || c < 0 || Left(b) >= 0 || Up(c) >= 0) continue;
+      Emit(c, d, b);
+    }
+    // Layer-0 cells inside accepted blocks were counted by TryBlock.
+  }
+
+  // Closes the poles: between two right-linked samples of the top (bottom) row, a triangle to
+  // an apex on the pole axis at their mean depth (the sky radius for sky).
+  void EmitPoleCaps() {
+    for (int32_t a = 0; a < static_cast<int32_t>(n_); ++a) {
+      const LdiSample& s = S(a);
+      if (s.y != 0 && s.y != h_ - 1) continue;
+      const int32_t b = Right(a);
+      if (b < 0) continue;
+      const bool top = s.y == 0;
+      const double ra = std::isfinite(s.depth_m) ? s.depth_m : options_.sky_radius_m;
+      const double rb = std::isfinite(S(b).depth_m) ? S(b).depth_m : options_.sky_radius_m;
+      Apex apex;
+      apex.position = eye_ + Vec3(0.0, top ? 1.0 : -1.0, 0.0) * (0.5 * (ra + rb));
+      apex.u = (s.x + 1.0) / w_;  // Midway between the two pixel centres.
+      apex.v = top ? 0.0 : 1.0;
+      apex.layer = std::max(s.layer, S(b).layer);
+      apexes_.push_back(apex);
+      const int64_t apex_corner = n_ + static_cast<int64_t>(apexes_.size()) - 1;
+      if (top) {
+        Emit(a, b, apex_corner);
+      } else {
+        Emit(a, apex_corner, b);
+      }
+    }
+  }
+
+  LayerMesh MakeLayer(int layer, std::vector<int32_t>& vertex_of, int64_t& conflicts) const {
+    LayerMesh mesh;
+    const std::vector<Triangle>& tris = triangles_[static_cast<size_t>(layer)];
+    mesh.indices.reserve(tris.size() * 3);
+    std::vector<int64_t> used_keys;
+    auto add_vertex = [&](const Vec3& p, double u, double v) {
+      mesh.positions.insert(
+          mesh.positions.end(),
+          {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+      mesh.uvs.insert(mesh.uvs.end(), {static_cast<float>(u), static_cast<float>(v)});
+      return static_cast<uint32_t>(mesh.positions.size() / 3 - 1);
+    };
+    for (const Triangle& t : tris) {
+      // A triangle spanning more than half the width crosses the seam: its left-side corners
+      // continue past u = 1.
+      int min_x = w_, max_x = -1;
+      for (int64_t c : t.corner) {
+        if (c < n_) {
+          min_x = std::min(min_x, S(static_cast<int32_t>(c)).x);
+          max_x = std::max(max_x, S(static_cast<int32_t>(c)).x);
+        }
+      }
+      const bool crosses_seam = max_x - min_x > w_ / 2;
+      for (int64_t c : t.corner) {
+        if (c >= n_) {
+          const Apex& apex = apexes_[static_cast<size_t>(c - n_)];
+          const bool wrap = crosses_seam && apex.u < 0.5;
+          mesh.indices.push_back(add_vertex(apex.position, apex.u + (wrap ? 1.0 : 0.0), apex.v));
+          continue;
+        }
+        const LdiSample& s = S(static_cast<int32_t>(c));
+        const bool wrap = crosses_seam && s.x < w_ / 2;
+        const int64_t key = 2 * c + (wrap ? 1 : 0);
+        int32_t& v = vertex_of[static_cast<size_t>(key)];
+        if (v < 0) {
+          v = static_cast<int32_t>(add_vertex(positions_[static_cast<size_t>(c)],
+                                              (s.x + 0.5) / w_ + (wrap ? 1.0 : 0.0),
+                                              (s.y + 0.5) / h_));
+          used_keys.push_back(key);
+        }
+        mesh.indices.push_back(static_cast<uint32_t>(v));
+      }
+    }
+    mesh.texture = MakeTexture(layer, used_keys, conflicts);
+    for (int64_t key : used_keys) vertex_of[static_cast<size_t>(key)] = -1;
+    return mesh;
+  }
+
+  // The layer's texture: all its own samples' colours, then those of the other layers' samples
+  // its triangles use, then one ring of dilation so bilinear filtering at triangle borders does not
+  // pull in empty texels.
+  ImageU8 MakeTexture(int layer, const std::vector<int64_t>& used_keys, int64_t& conflicts) const {
+    ImageU8 texture(w_, h_, 3);
+    std::vector<int32_t> owner(static_cast<size_t>(w_) * h_, -1);
+    const bool linear = ldi_.encoding() == ColorEncoding::kLinear;
+    auto put = [&](int32_t i) {
+      const LdiSample& s = S(i);
+      int32_t& o = owner[static_cast<size_t>(s.y) * w_ + s.x];
+      if (o == i) return;
+      if (o >= 0) {
+        ++conflicts;
+        return;
+      }
+      o = i;
+      uint8_t* px = texture.pixel(s.x, s.y);
+      for (int ch = 0; ch < 3; ++ch) {
+        const float value = linear ? LinearToSrgb(s.rgb[ch]) : s.rgb[ch];
+        px[ch] = static_cast<uint8_t>(std::lround(std::clamp(value, 0.0f, 1.0f) * 255.0f));
+      }
+    };
+    // Every sample of the layer, vertex or not: merged blocks sample their interior texels.
+    for (int32_t i = 0; i < static_cast<int32_t>(n_); ++i) {
+      if (S(i).layer == layer) put(i);
+    }
+    for (int64_t key : used_keys) {
+      const int32_t i = static_cast<int32_t>(key / 2);
+      if (S(i).layer != layer) put(i);
+    }
+    // One ring of dilation (mean of the filled 8-neighbours), wrapping in x.
+    ImageU8 dilated = texture;
+    for (int y = 0; y < h_; ++y) {
+      for (int x = 0; x < w_; ++x) {
+        if (owner[static_cast<size_t>(y) * w_ + x] >= 0) continue;
+        int sum[3] = {0, 0, 0}, count = 0;
+        for (int dy = -1; dy <= 1; ++dy) {
+          const int yy = y + dy;
+          if (yy < 0 || yy >= h_) continue;
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int xx = WrapColumn(x + dx, w_);
+            if (owner[static_cast<size_t>(yy) * w_ + xx] < 0) continue;
+            for (int ch = 0; ch < 3; ++ch) sum[ch] += texture.at(xx, yy, ch);
+            ++count;
+          }
+        }
+        if (count == 0) continue;
+        for (int ch = 0; ch < 3; ++ch) {
+          dilated.at(x, y, ch) = static_cast<uint8_t>((sum[ch] + count / 2) / count);
+        }
+      }
+    }
+    return dilated;
+  }
+
+  const Ldi& ldi_;
+  const LdiMeshOptions& options_;
+  const int w_, h_;
+  const int64_t n_;
+  const Vec3 eye_;
+  std::vector<Vec3> positions_;
+  std::vector<Apex> apexes_;
+  std::vector<std::vector<Triangle>> triangles_;  // Per mesh layer.
+  int64_t full_resolution_triangles_ = 0;
+};
+
+}  // namespace
+
+void LdiMeshOptions::Check() const {
+  if (!(capture_height_m > 0.0 && capture_height_m < 100.0)) {
+    throw Error("capture height must be in (0, 100) m (got " + std::to_string(capture_height_m) +
+                ")");
+  }
+  if (!(sky_radius_m >= 10.0 && sky_radius_m <= 1e6)) {
+    throw Error("--sky-radius-m must be in [10, 1e6] m");
+  }
+  if (!(simplify_tolerance_px >= 0.0 && simplify_tolerance_px <= 4.0)) {
+    throw Error("--simplify-px must be in [0, 4] pixels");
+  }
+  if (max_block_px != 0 &&
+      (max_block_px < 4 || max_block_px > 256 || (max_block_px & (max_block_px - 1)) != 0)) {
+    throw Error("--max-block-px must be 0 or a power of two in [4, 256]");
+  }
+}
+
+int64_t LdiMesh::num_triangles() const {
+  int64_t total = 0;
+  for (const LayerMesh& layer : layers) total += layer.num_triangles();
+  return total;
+}
+
+LdiMesh BuildLdiMesh(const Ldi& ldi, const LdiMeshOptions& options) {
+  options.Check();
+  if (ldi.num_samples() == 0) throw Error("the LDI has no samples");
+  return MeshBuilder(ldi, options).Build();
+}
+
+}  // namespace eyelevel

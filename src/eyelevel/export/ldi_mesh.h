@@ -1,0 +1,53 @@
+// The LDI as a triangle mesh for real-time viewers (DESIGN.md export/): one mesh per LDI layer,
+// vertices at the samples' 3-D positions in the floor-origin world frame (metres, +Y up, image
+// centre along -Z; the capture eye at (0, capture height, 0)), texture coordinates at the
+// samples' pixel centres. A triangle exists only where the LDI's links connect its corners, so
+// no triangle spans a cut depth edge: the same connectivity the renderer (render/ldi_render.h)
+// draws. Planar parts of layer 0 are merged into fans of larger blocks whose deviation from the
+// full-resolution mesh stays below a tolerance in pixels, with no T-junctions (every block keeps
+// all of its border vertices, so neighbours of any size share their edges exactly).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "eyelevel/image/image.h"
+#include "eyelevel/ldi/ldi.h"
+
+namespace eyelevel {
+
+struct LdiMeshOptions {
+  double capture_height_m = 1.6;  // Camera height above the floor: the world origin's offset.
+  double sky_radius_m = 1000.0;   // Sky samples (+inf depth) are placed on this sphere.
+  // Largest angular deviation, in output pixels of the LDI's width, that merging planar cells
+  // may cause; 0 keeps every cell (two triangles per linked pixel quad).
+  double simplify_tolerance_px = 0.25;
+  int max_block_px = 16;  // Largest merged block, in pixels (a power of two >= 4, or 0).
+
+  // Throws Error on out-of-range values.
+  void Check() const;
+};
+
+// One layer's mesh. Vertices are unique per (sample, side of the +-180 degree seam): a triangle
+// crossing the seam uses u + 1 on its left-side vertices (texture wrap mode REPEAT in u).
+struct LayerMesh {
+  std::vector<float> positions;   // x, y, z per vertex (metres, world frame).
+  std::vector<float> uvs;         // u, v per vertex; u = (x + 0.5) / W (+1 across the seam),
+                                  // v = (y + 0.5) / H, v = 0 at the top (glTF convention).
+  std::vector<uint32_t> indices;  // Three per triangle, counter-clockwise seen from the eye.
+  ImageU8 texture;                // W x H x 3 sRGB: the colours this layer's triangles use.
+  int64_t num_triangles() const { return static_cast<int64_t>(indices.size() / 3); }
+  int64_t num_vertices() const { return static_cast<int64_t>(positions.size() / 3); }
+};
+
+struct LdiMesh {
+  std::vector<LayerMesh> layers;  // layers[k]: triangles whose highest-layer corner is layer k.
+  int64_t full_resolution_triangles = 0;  // Triangle count without simplification.
+  int64_t texel_conflicts = 0;  // Texels two samples of one layer mesh wanted (first kept).
+  int64_t num_triangles() const;
+};
+
+// Builds the mesh of `ldi`. Deterministic; the LDI is not modified.
+LdiMesh BuildLdiMesh(const Ldi& ldi, const LdiMeshOptions& options);
+
+}  // namespace eyelevel

@@ -1,0 +1,56 @@
+// `eyelevel export`: an LDI folder as a glTF 2.0 binary + manifest for the web / VR viewer.
+
+#include <optional>
+#include <string>
+
+#include "eyelevel/export/gltf_export.h"
+#include "eyelevel/tools/commands.h"
+#include "eyelevel/util/log.h"
+
+namespace eyelevel {
+
+void AddGltfMeshOptions(CLI::App* cmd, LdiMeshOptions& mesh) {
+  cmd->add_option("--simplify-px", mesh.simplify_tolerance_px,
+                  "Merge planar cells while the mesh moves by less than this many pixels of the "
+                  "LDI (0 = keep two triangles per pixel)")
+      ->capture_default_str();
+  cmd->add_option("--max-block-px", mesh.max_block_px,
+                  "Largest merged block in pixels (a power of two, or 0 for none)")
+      ->capture_default_str();
+  cmd->add_option("--sky-radius-m", mesh.sky_radius_m,
+                  "Radius of the sphere the sky (infinite depth) is placed on, in metres")
+      ->capture_default_str();
+}
+
+void RegisterExportCommand(CLI::App& app) {
+  auto ldi = std::make_shared<std::string>();
+  auto options = std::make_shared<GltfExportOptions>();
+  auto height = std::make_shared<std::optional<double>>();
+  CLI::App* cmd = app.add_subcommand(
+      "export",
+      "Export an LDI (from `eyelevel ldi build` or `adapt --ldi-out`) as a glTF 2.0 binary for "
+      "the web / VR viewer: +Y up, metres, origin on the floor below the camera, one textured "
+      "unlit mesh per layer; a manifest NAME.json is written beside NAME.glb.\n"
+      "Example: eyelevel export room.ldi -o scenes/room.glb && eyelevel serve scenes");
+  cmd->add_option("ldi", *ldi, "LDI folder")->required()->check(CLI::ExistingDirectory);
+  cmd->add_option("-o,--output", options->output, "Output .glb (the manifest goes beside it)")
+      ->required();
+  cmd->add_option("--capture-height-m", *height,
+                  "Camera height above the floor in metres (default: the one stored in the LDI)");
+  AddGltfMeshOptions(cmd, options->mesh);
+  cmd->callback([ldi, options, height] {
+    options->capture_height_m = *height;
+    const GltfExportReport r = ExportLdiFolderGltf(*ldi, *options);
+    std::string per_layer;
+    for (int64_t t : r.triangles_per_layer) {
+      per_layer += (per_layer.empty() ? "" : " + ") + std::to_string(t);
+    }
+    spdlog::info(
+        "exported {}: {} triangles ({}; {} before merging planar cells), {} vertices, {:.1f} MB "
+        "in {:.2f} s; manifest {}",
+        r.glb.string(), r.triangles, per_layer, r.full_resolution_triangles, r.vertices,
+        r.glb_bytes / 1e6, r.seconds, r.manifest.string());
+  });
+}
+
+}  // namespace eyelevel

@@ -8,7 +8,7 @@ EYELEVEL := $(BUILD)/src/eyelevel/tools/eyelevel
 EXAMPLE := examples/room
 DEMO_OUT := out/demo
 
-.PHONY: setup configure build demo test sanitize bench format example bench-eval clean
+.PHONY: setup configure build viewer demo test test-web sanitize bench format example bench-eval clean
 
 setup:
 	bash scripts/setup-deps.sh
@@ -19,7 +19,11 @@ configure: setup
 build: configure
 	cmake --build $(BUILD) -j$(JOBS)
 
-demo: build
+# The web / VR viewer (web/dist), served by `eyelevel serve`.
+viewer: setup
+	cd web && npm run build
+
+demo: build viewer
 	mkdir -p $(DEMO_OUT)
 	@echo "== adapt the 1.40 m capture to a 1.65 m and a 1.15 m eye (LDI, learned inpainting)"
 	$(EYELEVEL) adapt $(EXAMPLE)/capture_1.40m.png --depth $(EXAMPLE)/capture_1.40m_depth.exr \
@@ -42,6 +46,9 @@ demo: build
 	$(EYELEVEL) ldi build $(EXAMPLE)/capture_1.40m.png --depth $(EXAMPLE)/capture_1.40m_depth.exr \
 	  --labels $(EXAMPLE)/capture_1.40m_labels.png --capture-height-m 1.40 -o $(DEMO_OUT)/room.ldi
 	$(EYELEVEL) ldi render $(DEMO_OUT)/room.ldi --sweep 1.41:1.90:0.01 -o $(DEMO_OUT)/sweep
+	@echo "== export the LDI for the web / VR viewer (see it with: $(EYELEVEL) serve $(DEMO_OUT)/scenes)"
+	mkdir -p $(DEMO_OUT)/scenes
+	$(EYELEVEL) export $(DEMO_OUT)/room.ldi -o $(DEMO_OUT)/scenes/room.glb
 	@echo "== the panorama alone: depth and labels from the network, scaled by the floor (1.30 m)"
 	$(EYELEVEL) adapt examples/synth_room/rgb.png --capture-height-m 1.30 --eye-height-m 1.55 \
 	  -o $(DEMO_OUT)/synth_room_1.55m.png --estimated-depth-out $(DEMO_OUT)/synth_room_depth.exr \
@@ -50,6 +57,11 @@ demo: build
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS)
+	$(MAKE) test-web
+
+# The viewer's tests in a real browser (Debian's chromium, headless) against the built binary.
+test-web: build viewer
+	cd web && EYELEVEL_BIN=$(abspath $(EYELEVEL)) npm test
 
 # The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer, in its own build folder.
 sanitize: setup

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs every Debian package EyeLevel needs to build, test and run.
+# Installs every Debian package EyeLevel needs to build, test and run, and the web viewer's npm
+# packages (web/package-lock.json).
 # Idempotent: packages already present are not touched, and `apt-get update`
 # runs at most once per invocation (only when something is missing).
 set -euo pipefail
@@ -23,6 +24,9 @@ packages=(
   libbenchmark-dev
   libtorch-dev        # LibTorch 1.13 (CPU): the learned inpainter (nn/)
   libexiv2-dev        # exiv2 0.27: Photo Sphere XMP (GPano pose) of panoramas (depth/)
+  libtinygltf-dev     # tinygltf 2.7: glTF 2.0 export of LDIs for the web / VR viewer (export/)
+  chromium            # the real browser of the viewer's tests (headless, SwiftShader WebGL)
+  libcpp-httplib-dev  # cpp-httplib 0.11: `eyelevel serve`, the viewer's local HTTP server (serve/)
 )
 
 missing=()
@@ -34,12 +38,28 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup-deps: all ${#packages[@]} packages already installed"
-  exit 0
+else
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  echo "setup-deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -q
+  $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-echo "setup-deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -q
-$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+# The web viewer (web/): its pinned npm packages, exactly as the committed lockfile says.
+# playwright-core needs Node.js >= 20.
+cd "$(dirname "$0")/../web"
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  echo "setup-deps: Node.js >= 20 and npm are needed for the web viewer (web/)" >&2
+  exit 1
+fi
+if [ "$(node -p 'process.versions.node.split(".")[0]')" -lt 20 ]; then
+  echo "setup-deps: Node.js $(node --version) is too old for the web viewer; it needs >= 20" >&2
+  exit 1
+fi
+if [ -d node_modules ] && [ node_modules/.package-lock.json -nt package-lock.json ]; then
+  echo "setup-deps: web/node_modules is up to date"
+else
+  npm ci --no-audit --no-fund
+fi

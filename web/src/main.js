@@ -1,0 +1,535 @@
+// EyeLevel viewer: shows an exported LDI scene (eyelevel export → NAME.glb + NAME.json) at the
+// viewer's own eye height, in WebXR ('immersive-vr', 'local-floor') or on a desktop / phone.
+// See web/README.md for the URL parameters, the study conditions and the test hooks.
+import * as THREE from 'three';
+import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+import {
+  CONDITIONS,
+  EYE_CM_MAX,
+  EYE_CM_MIN,
+  fovFromProjection,
+  manifestProblem,
+  parseParams,
+  sceneRootPosition,
+  yawPitchFromForward,
+} from './params.js';
+import { createUi } from './ui.js';
+
+const NEAR_M = 0.05;
+const FAR_M = 5000; // the sky mesh is at 1000 m around the capture eye
+const TIMING_WINDOW = 60; // frames in the rolling frame-time medians
+const LEFT_EYE_LAYER = 1; // three.js renders layer 1 for the left eye only, 2 for the right
+
+const { params, warnings } = parseParams(window.location.search);
+
+// ---------------------------------------------------------------------------------------------
+// State shared by the render loop, the UI and the test hooks.
+const state = {
+  condition: params.condition,
+  offsetCm: params.offsetCm,
+  eyeCm: params.eyeCm,
+  yawDeg: params.yawDeg,
+  pitchDeg: params.pitchDeg,
+  fovDeg: params.fovDeg,
+  motion: params.motion,
+  manifest: null,
+  manifestUrl: null,
+  triangles: 0,
+  dirty: true, // desktop renders only when something changed (or the gyro is on)
+  gyro: null, // {alpha, beta, gamma, screen} from deviceorientation, when enabled
+  monoLayers: false, // scene meshes are on the left-eye layer only (a runtime with one real view)
+};
+
+const stats = {
+  frames: 0, // rendered frames
+  frameTimeMs: null, // median of the last frames: CPU time of renderer.render (no GPU sync)
+  syncFrameTimeMs: null, // median: renderer.render + a 1-pixel readPixels (waits for the GPU)
+  rafIntervalMs: null, // median interval between rendered frames
+  triangles: 0, // triangles in the loaded scene (index count / 3)
+  trianglesDrawn: 0, // triangles submitted in the last frame (all views)
+  manifestTriangles: null, // what the manifest says
+};
+
+const lastFrame = {
+  mode: 'none', // 'desktop' | 'xr'
+  condition: null,
+  headY: null, // head (or desktop eye) height above the floor, m
+  viewpointY: null, // the eye's height in scene coordinates = headY - root.y, m
+  dy: null, // viewpointY - capture height, m (DESIGN.md: positive = the eye is higher)
+  root: null,
+  canvas: null, // [width, height] of the drawing buffer
+  views: [],
+};
+
+const timing = { cpu: [], sync: [], interval: [], lastTime: null, syncFrames: 0 };
+const frameWaiters = []; // {frames, resolve}
+let pendingCapture = null; // {view, resolve, reject}
+
+// ---------------------------------------------------------------------------------------------
+// three.js setup.
+const canvas = document.getElementById('view');
+const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, alpha: true });
+renderer.setClearColor(0x000000, 0); // uncovered pixels keep alpha 0 (the tests rely on it)
+renderer.outputColorSpace = THREE.SRGBColorSpace;
+renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+renderer.setSize(window.innerWidth, window.innerHeight, false);
+renderer.xr.enabled = true;
+renderer.xr.setReferenceSpaceType('local-floor');
+const gl = renderer.getContext();
+const debugInfo = gl.getExtension('WEBGL_debug_renderer_info');
+const gpu = {
+  vendor: gl.getParameter(debugInfo ? debugInfo.UNMASKED_VENDOR_WEBGL : gl.VENDOR),
+  renderer: gl.getParameter(debugInfo ? debugInfo.UNMASKED_RENDERER_WEBGL : gl.RENDERER),
+  webgl: gl.getParameter(gl.VERSION),
+};
+
+const scene = new THREE.Scene();
+const root = new THREE.Group(); // the exported scene's floor-origin frame
+root.name = 'eyelevel-scene-root';
+scene.add(root);
+
+const camera = new THREE.PerspectiveCamera(params.fovDeg, 1, NEAR_M, FAR_M);
+camera.layers.enable(LEFT_EYE_LAYER); // the desktop camera sees both layers of the mono trick
+camera.rotation.order = 'YXZ';
+
+const ui = createUi({
+  params,
+  state,
+  stats,
+  lastFrame,
+  onChange: () => {
+    state.dirty = true;
+  },
+  onEnterVr: () => enterVR(),
+  onGyro: (enable) => setGyro(enable),
+});
+for (const warning of warnings) ui.warn(warning);
+
+function resize() {
+  if (renderer.xr.isPresenting) return;
+  renderer.setSize(window.innerWidth, window.innerHeight, false);
+  state.dirty = true;
+}
+window.addEventListener('resize', resize);
+
+// ---------------------------------------------------------------------------------------------
+// Scene loading: ?scene=MANIFEST_URL, else the first entry of /scenes/index.json.
+async function fetchJson(url, what) {
+  let response;
+  try {
+    response = await fetch(url);
+  } catch (error) {
+    throw new Error(`${what} ${url}: ${error.message}`);
+  }
+  if (!response.ok) throw new Error(`${what} ${url}: HTTP ${response.status} ${response.statusText}`);
+  try {
+    return await response.json();
+  } catch (error) {
+    throw new Error(`${what} ${url}: not valid JSON (${error.message})`);
+  }
+}
+
+async function resolveManifestUrl() {
+  if (params.scene) return new URL(params.scene, window.location.href).href;
+  const indexUrl = new URL('/scenes/index.json', window.location.href).href;
+  const index = await fetchJson(indexUrl, 'scene index');
+  const scenes = Array.isArray(index?.scenes) ? index.scenes : [];
+  const first = scenes.find((s) => s && typeof s.manifest === 'string');
+  if (!first) {
+    throw new Error(`no scene to show: ${indexUrl} lists none (export one with "eyelevel export")`);
+  }
+  return new URL(first.manifest, indexUrl).href;
+}
+
+async function loadScene() {
+  const manifestUrl = await resolveManifestUrl();
+  const manifest = await fetchJson(manifestUrl, 'scene manifest');
+  const problem = manifestProblem(manifest);
+  if (problem) throw new Error(`scene manifest ${manifestUrl}: ${problem}`);
+  const glbUrl = new URL(manifest.glb, manifestUrl).href;
+  let gltf;
+  try {
+    gltf = await new GLTFLoader().loadAsync(glbUrl);
+  } catch (error) {
+    throw new Error(`scene ${glbUrl}: ${error.message || error}`);
+  }
+  let triangles = 0;
+  gltf.scene.traverse((object) => {
+    if (!object.isMesh) return;
+    const geometry = object.geometry;
+    const count = geometry.index ? geometry.index.count : geometry.attributes.position.count;
+    triangles += count / 3;
+    // The sky sits 1000 m out and the layers wrap around the eye: culling by bounding sphere
+    // saves nothing here and a wrong sphere would drop a layer.
+    object.frustumCulled = false;
+  });
+  root.add(gltf.scene);
+  state.manifest = manifest;
+  state.manifestUrl = manifestUrl;
+  state.triangles = triangles;
+  stats.triangles = triangles;
+  stats.manifestTriangles = typeof manifest.triangles === 'number' ? manifest.triangles : null;
+  state.dirty = true;
+  ui.sceneLoaded(manifest);
+}
+
+function setMonoLayers(mono) {
+  if (mono === state.monoLayers) return;
+  state.monoLayers = mono;
+  root.traverse((object) => {
+    if (object.isMesh) object.layers.set(mono ? LEFT_EYE_LAYER : 0);
+  });
+}
+
+// ---------------------------------------------------------------------------------------------
+// Per-frame condition logic and rendering.
+function applyCondition(head) {
+  const h = state.manifest ? state.manifest.capture_height_m : 0;
+  const p = sceneRootPosition(state.condition, head, {
+    captureHeightM: h,
+    offsetCm: state.offsetCm,
+    motion: state.motion,
+  });
+  root.position.set(p.x, p.y, p.z);
+  root.updateMatrixWorld(true);
+  lastFrame.condition = state.condition;
+  lastFrame.headY = head.y;
+  lastFrame.viewpointY = head.y - p.y;
+  lastFrame.dy = lastFrame.viewpointY - h;
+  lastFrame.root = [p.x, p.y, p.z];
+}
+
+const forward = new THREE.Vector3();
+function describeView(cam, viewport) {
+  forward.set(0, 0, -1).applyQuaternion(cam.getWorldQuaternion(new THREE.Quaternion()));
+  const { yawDeg, pitchDeg } = yawPitchFromForward(forward.x, forward.y, forward.z);
+  const fov = fovFromProjection(cam.projectionMatrix.elements);
+  const position = cam.getWorldPosition(new THREE.Vector3());
+  return {
+    yawDeg,
+    pitchDeg,
+    hfovDeg: fov.hfovDeg,
+    vfovDeg: fov.vfovDeg,
+    symmetric: fov.symmetric,
+    position: [position.x, position.y, position.z],
+    // WebGL convention: x, y of the lower-left corner in drawing-buffer pixels.
+    viewport: [viewport.x, viewport.y, viewport.z, viewport.w],
+  };
+}
+
+function updateDesktopCamera() {
+  const size = renderer.getDrawingBufferSize(new THREE.Vector2());
+  camera.aspect = size.x / Math.max(1, size.y);
+  camera.fov = state.fovDeg;
+  camera.position.set(0, state.eyeCm / 100, 0);
+  if (state.gyro) {
+    camera.quaternion.copy(gyroQuaternion(state.gyro));
+    // Drag adds a yaw offset on top of the device orientation.
+    const turn = new THREE.Quaternion().setFromAxisAngle(new THREE.Vector3(0, 1, 0), (-state.yawDeg * Math.PI) / 180);
+    camera.quaternion.premultiply(turn);
+  } else {
+    camera.rotation.set((state.pitchDeg * Math.PI) / 180, (-state.yawDeg * Math.PI) / 180, 0, 'YXZ');
+  }
+  camera.updateProjectionMatrix();
+  camera.updateMatrixWorld(true);
+}
+
+function median(values) {
+  if (values.length === 0) return null;
+  const sorted = [...values].sort((a, b) => a - b);
+  const mid = sorted.length >> 1;
+  return sorted.length % 2 ? sorted[mid] : 0.5 * (sorted[mid - 1] + sorted[mid]);
+}
+
+function pushTiming(list, value) {
+  list.push(value);
+  if (list.length > TIMING_WINDOW) list.shift();
+}
+
+const pixel = new Uint8Array(4);
+function renderFrame(time) {
+  const t0 = performance.now();
+  renderer.render(scene, camera);
+  const t1 = performance.now();
+  pushTiming(timing.cpu, t1 - t0);
+  if (timing.syncFrames > 0) {
+    // readPixels returns only once the GPU (SwiftShader: the CPU rasterizer) finished the frame.
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+    pushTiming(timing.sync, performance.now() - t0);
+    timing.syncFrames -= 1;
+  }
+  if (timing.lastTime !== null) pushTiming(timing.interval, time - timing.lastTime);
+  timing.lastTime = time;
+  stats.frames += 1;
+  stats.trianglesDrawn = renderer.info.render.triangles;
+  stats.frameTimeMs = median(timing.cpu);
+  stats.syncFrameTimeMs = median(timing.sync);
+  stats.rafIntervalMs = median(timing.interval);
+}
+
+function drawingBufferSize() {
+  return [gl.drawingBufferWidth, gl.drawingBufferHeight];
+}
+
+function serviceCapture() {
+  if (!pendingCapture) return;
+  const { view, resolve, reject } = pendingCapture;
+  pendingCapture = null;
+  try {
+    const v = lastFrame.views[view];
+    if (!v) throw new Error(`capture: no view ${view} in the last frame`);
+    const [x, y, w, h] = v.viewport.map((n) => Math.round(n));
+    if (w <= 0 || h <= 0) throw new Error(`capture: view ${view} has an empty viewport`);
+    const data = new Uint8Array(w * h * 4);
+    // Both the desktop and the XRWebGLLayer path draw into the default framebuffer.
+    const previous = gl.getParameter(gl.READ_FRAMEBUFFER_BINDING);
+    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, null);
+    gl.readPixels(x, y, w, h, gl.RGBA, gl.UNSIGNED_BYTE, data);
+    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, previous);
+    // Flip to image order (row 0 at the top).
+    const flipped = new Uint8Array(w * h * 4);
+    const row = w * 4;
+    for (let r = 0; r < h; r++) flipped.set(data.subarray((h - 1 - r) * row, (h - r) * row), r * row);
+    let binary = '';
+    const chunk = 0x8000;
+    for (let i = 0; i < flipped.length; i += chunk) {
+      binary += String.fromCharCode.apply(null, flipped.subarray(i, i + chunk));
+    }
+    resolve({ width: w, height: h, rgbaBase64: btoa(binary), frame: { ...lastFrame, views: lastFrame.views.map((u) => ({ ...u })) } });
+  } catch (error) {
+    reject(error);
+  }
+}
+
+function afterFrame() {
+  serviceCapture();
+  for (let i = frameWaiters.length - 1; i >= 0; i--) {
+    frameWaiters[i].frames -= 1;
+    if (frameWaiters[i].frames <= 0) {
+      frameWaiters[i].resolve();
+      frameWaiters.splice(i, 1);
+    }
+  }
+  ui.update();
+}
+
+const eyeViewport = new THREE.Vector4();
+function loop(time, frame) {
+  if (!state.manifest) return;
+  if (frame) {
+    // XR: the head pose of this very frame, so the condition has no frame of lag.
+    const pose = frame.getViewerPose(renderer.xr.getReferenceSpace());
+    if (!pose) return;
+    const p = pose.transform.position;
+    applyCondition({ x: p.x, y: p.y, z: p.z });
+    // A runtime with one real view (the emulator in mono) still reports a right eye with an empty
+    // viewport; keep the meshes off it so they are not transformed twice.
+    const rightView = pose.views[1];
+    const rightViewport = rightView ? renderer.xr.getBaseLayer()?.getViewport?.(rightView) : null;
+    setMonoLayers(!rightView || (rightViewport != null && rightViewport.width === 0));
+    renderFrame(time);
+    const xrCamera = renderer.xr.getCamera();
+    lastFrame.mode = 'xr';
+    lastFrame.canvas = drawingBufferSize();
+    lastFrame.views = xrCamera.cameras
+      .map((cam) => describeView(cam, cam.viewport))
+      .filter((v) => v.viewport[2] > 0 && v.viewport[3] > 0);
+    afterFrame();
+    return;
+  }
+  const pendingWork = state.dirty || state.gyro || pendingCapture || frameWaiters.length > 0 || timing.syncFrames > 0;
+  if (!pendingWork) {
+    timing.lastTime = null; // idle frames are not frame intervals
+    return;
+  }
+  state.dirty = false;
+  setMonoLayers(false);
+  updateDesktopCamera();
+  applyCondition({ x: 0, y: state.eyeCm / 100, z: 0 });
+  renderFrame(time);
+  const size = drawingBufferSize();
+  eyeViewport.set(0, 0, size[0], size[1]);
+  lastFrame.mode = 'desktop';
+  lastFrame.canvas = size;
+  lastFrame.views = [describeView(camera, eyeViewport)];
+  afterFrame();
+}
+
+// ---------------------------------------------------------------------------------------------
+// WebXR.
+async function xrSupported() {
+  if (!navigator.xr || !navigator.xr.isSessionSupported) return false;
+  try {
+    return await navigator.xr.isSessionSupported('immersive-vr');
+  } catch {
+    return false;
+  }
+}
+
+async function enterVR() {
+  if (renderer.xr.isPresenting) return;
+  if (!navigator.xr) throw new Error('WebXR is not available in this browser');
+  const session = await navigator.xr.requestSession('immersive-vr', { requiredFeatures: ['local-floor'] });
+  session.addEventListener('end', () => {
+    timing.lastTime = null;
+    state.dirty = true;
+    ui.xrChanged(false);
+    resize();
+  });
+  await renderer.xr.setSession(session);
+  timing.lastTime = null;
+  ui.xrChanged(true);
+}
+
+async function exitVR() {
+  const session = renderer.xr.getSession();
+  if (session) await session.end();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Device orientation (phones): W3C DeviceOrientation alpha/beta/gamma (Z-X'-Y'' intrinsic, deg)
+// to the camera quaternion, with the camera looking out of the back of the device.
+const zee = new THREE.Vector3(0, 0, 1);
+const backOfDevice = new THREE.Quaternion(-Math.sqrt(0.5), 0, 0, Math.sqrt(0.5)); // -90° about X
+function gyroQuaternion({ alpha, beta, gamma, screen }) {
+  const d = Math.PI / 180;
+  const euler = new THREE.Euler(beta * d, alpha * d, -gamma * d, 'YXZ');
+  const q = new THREE.Quaternion().setFromEuler(euler);
+  q.multiply(backOfDevice);
+  q.multiply(new THREE.Quaternion().setFromAxisAngle(zee, -screen * d));
+  return q;
+}
+
+function onDeviceOrientation(event) {
+  if (event.alpha === null || event.beta === null || event.gamma === null) return;
+  const screenAngle = (window.screen.orientation && window.screen.orientation.angle) || window.orientation || 0;
+  state.gyro = { alpha: event.alpha, beta: event.beta, gamma: event.gamma, screen: screenAngle };
+}
+
+async function setGyro(enable) {
+  if (!enable) {
+    window.removeEventListener('deviceorientation', onDeviceOrientation);
+    state.gyro = null;
+    state.dirty = true;
+    return false;
+  }
+  if (typeof DeviceOrientationEvent === 'undefined') throw new Error('this browser has no device orientation');
+  if (typeof DeviceOrientationEvent.requestPermission === 'function') {
+    // iOS: must be called from a user gesture.
+    const answer = await DeviceOrientationEvent.requestPermission();
+    if (answer !== 'granted') throw new Error('device orientation permission was not granted');
+  }
+  state.yawDeg = 0;
+  window.addEventListener('deviceorientation', onDeviceOrientation);
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Test and automation hooks (documented in web/README.md).
+function setCondition(condition, offsetCm) {
+  if (!CONDITIONS.includes(condition)) {
+    throw new Error(`unknown condition '${condition}' (expected ${CONDITIONS.join('|')})`);
+  }
+  state.condition = condition;
+  if (offsetCm !== undefined) state.offsetCm = Number(offsetCm);
+  state.dirty = true;
+  ui.sync();
+}
+
+function setEyeHeightCm(cm) {
+  state.eyeCm = Math.min(EYE_CM_MAX, Math.max(EYE_CM_MIN, Number(cm)));
+  state.dirty = true;
+  ui.sync();
+}
+
+function setView({ yawDeg, pitchDeg, fovDeg } = {}) {
+  if (yawDeg !== undefined) state.yawDeg = Number(yawDeg);
+  if (pitchDeg !== undefined) state.pitchDeg = Math.max(-90, Math.min(90, Number(pitchDeg)));
+  if (fovDeg !== undefined) state.fovDeg = Number(fovDeg);
+  state.dirty = true;
+}
+
+function waitFrames(n = 1) {
+  return new Promise((resolve) => {
+    state.dirty = true;
+    frameWaiters.push({ frames: Math.max(1, n), resolve });
+  });
+}
+
+// Reads the pixels of view `view` (0 = left / only eye) of the next rendered frame.
+function capture({ view = 0 } = {}) {
+  return new Promise((resolve, reject) => {
+    if (pendingCapture) pendingCapture.reject(new Error('capture superseded'));
+    pendingCapture = { view, resolve, reject };
+    state.dirty = true;
+  });
+}
+
+// Times the next `frames` frames with a GPU sync; resolves with the medians over them.
+async function measure(frames = 30) {
+  timing.sync.length = 0;
+  timing.cpu.length = 0;
+  timing.interval.length = 0;
+  timing.lastTime = null;
+  timing.syncFrames = frames;
+  await waitFrames(frames);
+  return {
+    frames,
+    cpuMs: median(timing.cpu),
+    syncMs: median(timing.sync),
+    rafIntervalMs: median(timing.interval),
+    trianglesDrawn: stats.trianglesDrawn,
+    canvas: drawingBufferSize(),
+    mode: lastFrame.mode,
+  };
+}
+
+const api = {
+  params,
+  gpu,
+  state,
+  stats,
+  lastFrame,
+  error: null,
+  emulator: null, // the IWER XRDevice with ?emulate=1
+  setCondition,
+  setEyeHeightCm,
+  setView,
+  setMotion: (motion) => {
+    state.motion = motion;
+    state.dirty = true;
+  },
+  setHead: () => {
+    throw new Error('setHead needs the emulated headset (?emulate=1)');
+  },
+  enterVR,
+  exitVR,
+  waitFrames,
+  capture,
+  measure,
+  xrSupported,
+};
+window.eyelevel = api;
+
+async function start() {
+  if (params.emulate) {
+    // A separate bundle: the runtime only costs a download when asked for. The URL is computed
+    // so that the bundler leaves the import alone.
+    const emulatorUrl = new URL('./emulator.js', import.meta.url).href;
+    const emulator = await import(emulatorUrl);
+    const device = emulator.installEmulator();
+    api.emulator = device;
+    api.setHead = (pose) => emulator.setHead(device, pose);
+  }
+  await loadScene();
+  renderer.setAnimationLoop(loop);
+  if (await xrSupported()) ui.showEnterVr();
+  await waitFrames(1);
+}
+
+api.ready = start().catch((error) => {
+  api.error = error.message || String(error);
+  ui.fail(api.error);
+  throw error;
+});
+api.ready.catch(() => {}); // reported in the page; awaiting callers still see the rejection

@@ -1,0 +1,206 @@
+// Shared pieces of the browser tests: the eyelevel binary, `eyelevel serve`, Debian's headless
+// Chromium through playwright-core, PNG decoding and PSNR.
+import { execFile, spawn } from 'node:child_process';
+import { existsSync } from 'node:fs';
+import { mkdir, mkdtemp, readdir, readFile, rm, writeFile } from 'node:fs/promises';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import { PNG } from 'pngjs';
+
+export const WEB_DIR = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
+export const REPO_DIR = path.resolve(WEB_DIR, '..');
+export const DIST_DIR = path.join(WEB_DIR, 'dist');
+export const RESULTS_DIR = path.join(WEB_DIR, 'test-results');
+export const EYELEVEL_BIN = path.resolve(WEB_DIR, process.env.EYELEVEL_BIN || '../build/src/eyelevel/tools/eyelevel');
+export const CHROMIUM_BIN = process.env.CHROMIUM_BIN || '/usr/bin/chromium';
+
+// NOTES.md "Web viewer and browser tests": SwiftShader WebGL2, no network chatter.
+export const CHROMIUM_ARGS = [
+  '--headless',
+  '--no-sandbox',
+  '--use-angle=swiftshader',
+  '--enable-unsafe-swiftshader',
+  '--disable-gpu',
+  '--disable-background-networking',
+  '--disable-component-update',
+  '--disable-sync',
+  '--no-first-run',
+];
+
+export function requireTools() {
+  const missing = [];
+  if (!existsSync(EYELEVEL_BIN)) missing.push(`eyelevel binary ${EYELEVEL_BIN} (build the C++ side, or set EYELEVEL_BIN)`);
+  if (!existsSync(CHROMIUM_BIN)) missing.push(`Chromium ${CHROMIUM_BIN} (apt-get install chromium, or set CHROMIUM_BIN)`);
+  if (!existsSync(path.join(DIST_DIR, 'index.html'))) missing.push(`the built viewer ${DIST_DIR} (npm run build)`);
+  if (missing.length) throw new Error(`browser tests need: ${missing.join('; ')}`);
+}
+
+// Runs `eyelevel ARGS...`; rejects with its stderr on failure.
+export function eyelevel(args, { timeoutMs = 120000 } = {}) {
+  return new Promise((resolve, reject) => {
+    execFile(EYELEVEL_BIN, args, { timeout: timeoutMs, maxBuffer: 16 << 20 }, (error, stdout, stderr) => {
+      if (error) {
+        reject(new Error(`eyelevel ${args.join(' ')} failed (${error.code ?? error.signal}): ${stderr.trim() || error.message}`));
+      } else {
+        resolve({ stdout, stderr });
+      }
+    });
+  });
+}
+
+// Starts `eyelevel serve DIR --port 0` and reads the URL from its log line
+// ("serving http://HOST:PORT/ ..."). Returns {url, stop()}.
+export function startServer(scenesDir, { viewerDir = DIST_DIR, timeoutMs = 15000 } = {}) {
+  return new Promise((resolve, reject) => {
+    const child = spawn(EYELEVEL_BIN, ['serve', scenesDir, '--port', '0', '--host', '127.0.0.1', '--viewer', viewerDir], {
+      stdio: ['ignore', 'pipe', 'pipe'],
+    });
+    let log = '';
+    let settled = false;
+    const timer = setTimeout(() => finish(new Error(`eyelevel serve printed no URL in ${timeoutMs} ms; its log:\n${log}`)), timeoutMs);
+    const stop = () =>
+      new Promise((done) => {
+        if (child.exitCode !== null || child.signalCode !== null) return done();
+        child.once('exit', () => done());
+        child.kill('SIGTERM');
+        setTimeout(() => child.kill('SIGKILL'), 5000).unref();
+      });
+    function finish(error, url) {
+      if (settled) return;
+      settled = true;
+      clearTimeout(timer);
+      if (error) {
+        stop().then(() => reject(error));
+      } else {
+        resolve({ url, stop, log: () => log });
+      }
+    }
+    const onData = (chunk) => {
+      log += chunk.toString();
+      const match = log.match(/serving (http:\/\/[^\s/]+)\//);
+      if (match) finish(null, match[1]);
+    };
+    child.stdout.on('data', onData);
+    child.stderr.on('data', onData);
+    child.on('error', (error) => finish(error));
+    child.on('exit', (code, signal) => finish(new Error(`eyelevel serve exited (${code ?? signal}) before serving; its log:\n${log}`)));
+  });
+}
+
+// Launches Debian's Chromium headless with a fresh profile. Returns {context, close()}.
+export async function launchBrowser() {
+  const profile = await mkdtemp(path.join(os.tmpdir(), 'eyelevel-chromium-'));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: CHROMIUM_BIN,
+    args: CHROMIUM_ARGS,
+    headless: true,
+    viewport: { width: 512, height: 512 },
+    deviceScaleFactor: 1,
+  });
+  return {
+    context,
+    async close() {
+      await context.close();
+      await rm(profile, { recursive: true, force: true });
+    },
+  };
+}
+
+// Opens the viewer at `url` in a new page of `context`, collects its console errors, and waits
+// for window.eyelevel.ready. Returns the page.
+export async function openViewer(context, url, { width = 512, height = 512 } = {}) {
+  const page = await context.newPage();
+  await page.setViewportSize({ width, height });
+  const problems = [];
+  page.on('pageerror', (error) => problems.push(`page error: ${error.message}`));
+  page.on('console', (message) => {
+    if (message.type() === 'error') problems.push(`console error: ${message.text()}`);
+  });
+  page.problems = problems;
+  await page.goto(url);
+  await page.waitForFunction(() => window.eyelevel && window.eyelevel.ready);
+  await page.evaluate(() => window.eyelevel.ready);
+  return page;
+}
+
+// Reads view `view` of the next frame the viewer renders: {width, height, data (RGBA), frame}.
+export async function capture(page, view = 0) {
+  const result = await page.evaluate((v) => window.eyelevel.capture({ view: v }), view);
+  return { width: result.width, height: result.height, data: Buffer.from(result.rgbaBase64, 'base64'), frame: result.frame };
+}
+
+export async function readPng(file) {
+  const png = PNG.sync.read(await readFile(file));
+  return { width: png.width, height: png.height, data: png.data };
+}
+
+export async function writePng(file, image) {
+  const png = new PNG({ width: image.width, height: image.height });
+  Buffer.from(image.data.buffer, image.data.byteOffset, image.data.byteLength).copy(png.data);
+  await mkdir(path.dirname(file), { recursive: true });
+  await writeFile(file, PNG.sync.write(png));
+}
+
+// PSNR in dB over 8-bit RGB of the pixels where `mask(i)` is true (i = pixel index); Infinity
+// when they are identical there. Also returns how many pixels were compared.
+export function psnr(a, b, mask = () => true) {
+  if (a.width !== b.width || a.height !== b.height) {
+    throw new Error(`psnr: sizes differ (${a.width}x${a.height} vs ${b.width}x${b.height})`);
+  }
+  let sum = 0;
+  let count = 0;
+  const n = a.width * a.height;
+  for (let i = 0; i < n; i++) {
+    if (!mask(i)) continue;
+    for (let c = 0; c < 3; c++) {
+      const d = a.data[4 * i + c] - b.data[4 * i + c];
+      sum += d * d;
+    }
+    count += 1;
+  }
+  if (count === 0) throw new Error('psnr: no pixel to compare');
+  const mse = sum / (3 * count);
+  return { db: mse === 0 ? Infinity : 10 * Math.log10((255 * 255) / mse), pixels: count };
+}
+
+// Pixels where the viewer drew scene geometry over the whole pixel (alpha 255: the clear colour
+// has alpha 0, edge pixels that antialiasing blended with it are partial).
+export function coveredMask(image) {
+  return (i) => image.data[4 * i + 3] === 255;
+}
+
+export function coverage(image) {
+  let covered = 0;
+  const n = image.width * image.height;
+  for (let i = 0; i < n; i++) if (image.data[4 * i + 3] > 0) covered += 1;
+  return covered / n;
+}
+
+// Renders the LDI at eye height `eyeM` with the perspective views `views` ({yawDeg, pitchDeg,
+// hfovDeg, width, height}) into `dir`; returns the perspective images in the order given.
+export async function renderReference(ldi, eyeM, views, dir) {
+  await mkdir(dir, { recursive: true });
+  const args = ['--quiet', 'ldi', 'render', ldi, '--eye-height-m', String(eyeM), '-o', path.join(dir, 'pano.png')];
+  for (const v of views) args.push('--perspective', `${v.yawDeg},${v.pitchDeg},${v.hfovDeg},${v.width}x${v.height}`);
+  await eyelevel(args);
+  // One call writes pano_yaw{Y}_pitch{P}_hfov{F}.png per view (PerspectiveCamera::Tag, %g).
+  const files = await readdir(dir);
+  const images = [];
+  for (const v of views) {
+    const want = `pano_yaw${fmtG(v.yawDeg)}_pitch${fmtG(v.pitchDeg)}_hfov${fmtG(v.hfovDeg)}.png`;
+    if (!files.includes(want)) throw new Error(`ldi render wrote no ${want} in ${dir} (found ${files.join(', ')})`);
+    images.push(await readPng(path.join(dir, want)));
+  }
+  return images;
+}
+
+// C's printf %g for the values the tests use (integers and short decimals).
+export function fmtG(value) {
+  return String(Number(value.toPrecision(6)));
+}
+
+export function round(value, digits = 2) {
+  return Number.isFinite(value) ? Number(value.toFixed(digits)) : value;
+}

@@ -6,6 +6,7 @@ import { mkdir, mkdtemp, readFile, rm, writeFile } from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
 import { after, before, describe, it } from 'node:test';
+import validator from 'gltf-validator';
 import {
   REPO_DIR,
   RESULTS_DIR,
@@ -137,6 +138,23 @@ describe('EyeLevel viewer in headless Chromium', () => {
     await mkdir(RESULTS_DIR, { recursive: true });
     await writeFile(path.join(RESULTS_DIR, 'metrics.json'), `${JSON.stringify(metrics, null, 2)}\n`);
     console.log(`metrics: ${path.join(RESULTS_DIR, 'metrics.json')}\n${JSON.stringify(metrics, null, 2)}`);
+  });
+
+  it('exports a glb the Khronos glTF validator accepts without errors or warnings', async () => {
+    const bytes = new Uint8Array(await readFile(path.join(tmp, 'scenes', 'room.glb')));
+    const report = await validator.validateBytes(bytes, { maxIssues: 20 });
+    const messages = report.issues.messages.map((m) => `${m.code} ${m.message} ${m.pointer ?? ''}`);
+    assert.equal(report.issues.numErrors, 0, messages.join('\n'));
+    assert.equal(report.issues.numWarnings, 0, messages.join('\n'));
+    assert.deepEqual(report.info.extensionsUsed, ['KHR_materials_unlit']);
+    assert.equal(report.info.totalTriangleCount, metrics.manifest.triangles);
+    metrics.gltf_validator = {
+      version: report.validatorVersion,
+      errors: report.issues.numErrors,
+      warnings: report.issues.numWarnings,
+      infos: report.issues.numInfos,
+      triangles: report.info.totalTriangleCount,
+    };
   });
 
   it('lists and loads the exported scene', async () => {

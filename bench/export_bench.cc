@@ -37,13 +37,13 @@ const Ldi& RoomLdi() {
   return ldi;
 }
 
-// Mesh of the LDI; argument: simplification tolerance in hundredths of a pixel (0 = none).
+// Mesh of the LDI; argument: simplification tolerance in thousandths of a degree (0 = none).
 void BM_BuildLdiMesh(benchmark::State& state) {
   SetVerbosity(Verbosity::kQuiet);
   const Ldi& ldi = RoomLdi();
   LdiMeshOptions options;
   options.capture_height_m = kCaptureHeightM;
-  options.simplify_tolerance_px = static_cast<double>(state.range(0)) / 100.0;
+  options.simplify_tolerance_deg = static_cast<double>(state.range(0)) / 1000.0;
   int64_t triangles = 0, full = 0;
   for (auto _ : state) {
     const LdiMesh mesh = BuildLdiMesh(ldi, options);
@@ -54,7 +54,7 @@ void BM_BuildLdiMesh(benchmark::State& state) {
   state.counters["triangles"] = static_cast<double>(triangles);
   state.counters["full_res_triangles"] = static_cast<double>(full);
 }
-BENCHMARK(BM_BuildLdiMesh)->Arg(0)->Arg(25)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_BuildLdiMesh)->Arg(0)->Arg(88)->Arg(352)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The whole `eyelevel export` after loading: mesh, PNG textures, .glb and manifest on disk.
 void BM_ExportGlb(benchmark::State& state) {

@@ -49,8 +49,8 @@ class MeshBuilder {
 
   LdiMesh Build() {
     std::vector<uint8_t> in_block(static_cast<size_t>(w_) * h_, 0);
-    if (options_.simplify_tolerance_px > 0.0 && options_.max_block_px >= 4) {
-      const int k = std::min(options_.max_block_px, LargestBlock());
+    if (options_.simplify_tolerance_deg > 0.0) {
+      const int k = LargestBlock();
       if (k >= 4) {
         for (int y0 = 0; y0 + k <= h_ - 1; y0 += k) {
           for (int x0 = 0; x0 + k <= w_; x0 += k) TryBlock(x0, y0, k, in_block);
@@ -74,12 +74,14 @@ class MeshBuilder {
   int32_t Link(int32_t i, LinkDir dir) const { return S(i).link[static_cast<int>(dir)]; }
   int32_t Pixel(int x, int y) const { return static_cast<int32_t>(y * w_ + (x % w_)); }
 
-  // Blocks must leave room for the seam rule of MakeLayer (a triangle spanning more than half
-  // the width crosses the seam).
+  // The largest power-of-two block within max_block_deg, or 0 below 4 pixels. Blocks also leave
+  // room for the seam rule of MakeLayer (a triangle spanning over half the width crosses it).
   int LargestBlock() const {
+    const double max_px = std::min(options_.max_block_deg / 360.0 * w_, w_ / 4.0);
+    if (max_px < 4.0) return 0;
     int k = 4;
-    while (2 * k <= options_.max_block_px && 2 * k <= w_ / 4) k *= 2;
-    return k <= w_ / 4 ? k : 0;
+    while (2 * k <= max_px) k *= 2;
+    return k;
   }
 
   // Right and down neighbours of a sample within the pixel quad (no pole crossing).
@@ -153,8 +155,12 @@ class MeshBuilder {
     TryBlock(x0 + half, y0 + half, half, in_block);
   }
 
+  // Whether the fan of a block stays within the tolerance at every interior sample: the angle
+  // between where the fan puts the sample's texel and where the sample is, seen from the capture
+  // eye (the tangential error over the distance) or from an eye moved by up to max_eye_offset_m
+  // (which also turns radial errors into angular ones, in proportion to offset / distance).
   bool FanFits(int x0, int y0, int k) const {
-    const double tolerance_rad = options_.simplify_tolerance_px * kTwoPi / w_;
+    const double tolerance_rad = options_.simplify_tolerance_deg * kPi / 180.0;
     const Vec3& centre = positions_[static_cast<size_t>(Pixel(x0 + k / 2, y0 + k / 2))];
     for (int y = y0 + 1; y < y0 + k; ++y) {
       for (int x = x0 + 1; x < x0 + k; ++x) {
@@ -165,7 +171,13 @@ class MeshBuilder {
         const Vec3 fan = hit.wm * centre + hit.w0 * positions_[Pixel(p0[0], p0[1])] +
                          hit.w1 * positions_[Pixel(p1[0], p1[1])];
         const Vec3& actual = positions_[static_cast<size_t>(Pixel(x, y))];
-        if ((fan - actual).norm() > tolerance_rad * (actual - eye_).norm()) return false;
+        const Vec3 ray = actual - eye_;
+        const double r = ray.norm();
+        const Vec3 error = fan - actual;
+        const double radial = error.dot(ray) / r;
+        const double tangential = (error - radial * ray / r).norm();
+        const double angle = (tangential + std::abs(radial) * options_.max_eye_offset_m / r) / r;
+        if (angle > tolerance_rad) return false;
       }
     }
     return true;
@@ -356,12 +368,14 @@ void LdiMeshOptions::Check() const {
   if (!(sky_radius_m >= 10.0 && sky_radius_m <= 1e6)) {
     throw Error("--sky-radius-m must be in [10, 1e6] m");
   }
-  if (!(simplify_tolerance_px >= 0.0 && simplify_tolerance_px <= 4.0)) {
-    throw Error("--simplify-px must be in [0, 4] pixels");
+  if (!(simplify_tolerance_deg >= 0.0 && simplify_tolerance_deg <= 2.0)) {
+    throw Error("--simplify-deg must be in [0, 2] degrees");
   }
-  if (max_block_px != 0 &&
-      (max_block_px < 4 || max_block_px > 256 || (max_block_px & (max_block_px - 1)) != 0)) {
-    throw Error("--max-block-px must be 0 or a power of two in [4, 256]");
+  if (!(max_block_deg >= 0.0 && max_block_deg <= 90.0)) {
+    throw Error("--max-block-deg must be in [0, 90] degrees");
+  }
+  if (!(max_eye_offset_m >= 0.0 && max_eye_offset_m <= 10.0)) {
+    throw Error("the eye offset of the simplification must be in [0, 10] m");
   }
 }
 

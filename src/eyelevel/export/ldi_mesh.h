@@ -4,7 +4,7 @@
 // samples' pixel centres. A triangle exists only where the LDI's links connect its corners, so
 // no triangle spans a cut depth edge: the same connectivity the renderer (render/ldi_render.h)
 // draws. Planar parts of layer 0 are merged into fans of larger blocks whose deviation from the
-// full-resolution mesh stays below a tolerance in pixels, with no T-junctions (every block keeps
+// full-resolution mesh stays below an angular tolerance, with no T-junctions (every block keeps
 // all of its border vertices, so neighbours of any size share their edges exactly).
 #pragma once
 
@@ -19,10 +19,14 @@ namespace eyelevel {
 struct LdiMeshOptions {
   double capture_height_m = 1.6;  // Camera height above the floor: the world origin's offset.
   double sky_radius_m = 1000.0;   // Sky samples (+inf depth) are placed on this sphere.
-  // Largest angular deviation, in output pixels of the LDI's width, that merging planar cells
-  // may cause; 0 keeps every cell (two triangles per linked pixel quad).
-  double simplify_tolerance_px = 0.25;
-  int max_block_px = 16;  // Largest merged block, in pixels (a power of two >= 4, or 0).
+  // Largest angular deviation, in degrees, that merging planar cells may cause as seen from any
+  // eye within max_eye_offset_m of the capture eye; 0 keeps every cell (two triangles per linked
+  // pixel quad). The default is a quarter pixel of a 1024-wide panorama.
+  double simplify_tolerance_deg = 0.088;
+  // Largest merged block, in degrees of longitude (rounded down to a power-of-two pixel count of
+  // at least 4; 0 = no merging). The default is 16 pixels of a 1024-wide panorama.
+  double max_block_deg = 5.625;
+  double max_eye_offset_m = 0.5;  // Eye displacement the tolerance holds for (radial errors).
 
   // Throws Error on out-of-range values.
   void Check() const;

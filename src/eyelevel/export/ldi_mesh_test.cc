@@ -78,7 +78,7 @@ DepthMap RasterizeMesh(const LdiMesh& mesh, double eye_y, int width, int height)
 LdiMeshOptions Unsimplified() {
   LdiMeshOptions o;
   o.capture_height_m = kCaptureY;
-  o.simplify_tolerance_px = 0.0;
+  o.simplify_tolerance_deg = 0.0;
   return o;
 }
 
@@ -140,9 +140,9 @@ TEST(LdiMeshTest, TrianglesFaceTheEyeCounterClockwise) {
 TEST(LdiMeshTest, TheMeshIsWatertightAndSeenFromTheCaptureEyeReproducesTheDepth) {
   const int w = 128, h = 64;
   const Ldi ldi = BoxRoomLdi(w, h);
-  for (double tolerance : {0.0, 0.25}) {
+  for (double tolerance : {0.0, 0.088}) {
     LdiMeshOptions o = Unsimplified();
-    o.simplify_tolerance_px = tolerance;
+    o.simplify_tolerance_deg = tolerance;
     const LdiMesh mesh = BuildLdiMesh(ldi, o);
     // A slightly raised eye: rays do not pass exactly through the vertices.
     const double dy = 0.01;
@@ -178,7 +178,7 @@ TEST(LdiMeshTest, PlanarRegionsAreMergedWithinTheTolerance) {
   const Ldi ldi = BoxRoomLdi(w, h);
   LdiMeshOptions o = Unsimplified();
   const LdiMesh full = BuildLdiMesh(ldi, o);
-  o.simplify_tolerance_px = 0.25;
+  o.simplify_tolerance_deg = 0.088;  // A quarter of a 1024-wide pixel, an eighth here.
   const LdiMesh simplified = BuildLdiMesh(ldi, o);
   EXPECT_EQ(simplified.full_resolution_triangles, full.num_triangles());
   EXPECT_LT(simplified.num_triangles(), full.num_triangles() / 3)
@@ -196,7 +196,7 @@ TEST(LdiMeshTest, PlanarRegionsAreMergedWithinTheTolerance) {
     }
   }
   std::sort(errors.begin(), errors.end());
-  const double tolerance_rad = 0.25 * kTwoPi / w;
+  const double tolerance_rad = DegToRad(0.088);
   EXPECT_LT(errors[errors.size() / 2], tolerance_rad);
   EXPECT_LT(errors[errors.size() * 99 / 100], 20 * tolerance_rad);
 }
@@ -278,9 +278,10 @@ TEST(LdiMeshTest, NoTriangleSpansACutAndTheInpaintedLayerFillsTheDisocclusion) {
 TEST(LdiMeshTest, TexturesHoldTheLayersColoursInSrgbAlsoInsideMergedBlocks) {
   const int w = 256, h = 128;
   const Ldi ldi = BoxRoomLdi(w, h);
-  for (double tolerance : {0.0, 0.25}) {
+  for (double tolerance : {0.0, 1.0}) {
     LdiMeshOptions o = Unsimplified();
-    o.simplify_tolerance_px = tolerance;
+    o.simplify_tolerance_deg = tolerance;  // 1 degree: coarse, so that most cells are merged.
+    o.max_block_deg = 22.5;                // 16 pixels.
     const LdiMesh mesh = BuildLdiMesh(ldi, o);
     if (tolerance > 0.0) {
       ASSERT_LT(mesh.num_triangles(), mesh.full_resolution_triangles / 2);
@@ -303,11 +304,11 @@ TEST(LdiMeshTest, BadOptionsAreRejected) {
   o.capture_height_m = -1.0;
   EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("capture height"), std::string::npos);
   o = LdiMeshOptions{};
-  o.max_block_px = 12;
-  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("--max-block-px"), std::string::npos);
+  o.max_block_deg = -1.0;
+  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("--max-block-deg"), std::string::npos);
   o = LdiMeshOptions{};
-  o.simplify_tolerance_px = -0.1;
-  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("--simplify-px"), std::string::npos);
+  o.simplify_tolerance_deg = -0.1;
+  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("--simplify-deg"), std::string::npos);
 }
 
 }  // namespace

@@ -247,6 +247,10 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
   if (!options.estimated_depth_out.empty()) outputs.push_back(options.estimated_depth_out);
   if (!options.hole_mask_out.empty()) outputs.push_back(options.hole_mask_out);
   if (!options.depth_out.empty()) outputs.push_back(options.depth_out);
+  if (!options.export_glb.empty()) {
+    outputs.push_back(options.export_glb);
+    outputs.push_back(SceneManifestPath(options.export_glb));
+  }
   for (const PerspectiveCamera& camera : options.perspectives) {
     outputs.push_back(PerspectiveOutputPath(options.output, camera));
   }

@@ -283,7 +283,7 @@ TEST_F(CliTest, HelpDocumentsEveryOption) {
   EXPECT_NE(top.output.find("serve"), std::string::npos);
   const RunResult exp = RunEyelevel("export --help");
   for (const char* option :
-       {"--output", "--capture-height-m", "--simplify-px", "--max-block-px", "--sky-radius-m"}) {
+       {"--output", "--capture-height-m", "--simplify-deg", "--max-block-deg", "--sky-radius-m"}) {
     EXPECT_NE(exp.output.find(option), std::string::npos) << option;
   }
 }
@@ -473,6 +473,10 @@ TEST_F(CliTest, ExportBadInputs) {
   ExpectAdaptError("--depth " + Path("depth.exr") + " --shift-m 0.1 -o " + Path("o.png") +
                        " --export-glb " + Path("o.glb") + " " + Path("pano.png"),
                    "--export-glb needs --capture-height-m");
+  ExpectAdaptError("--depth " + Path("depth.exr") + " --capture-height-m 1.4 --shift-m 0.1 -o " +
+                       Path("o.png") + " --export-glb " + Path("missing/o.glb") + " " +
+                       Path("pano.png"),
+                   "does not exist");
   const RunResult missing = RunEyelevel("export " + Path("nothing.ldi") + " -o " + Path("x.glb"));
   EXPECT_NE(missing.exit_code, 0);
   EXPECT_NE(missing.output.find("nothing.ldi"), std::string::npos) << missing.output;

@@ -10,12 +10,12 @@
 namespace eyelevel {
 
 void AddGltfMeshOptions(CLI::App* cmd, LdiMeshOptions& mesh) {
-  cmd->add_option("--simplify-px", mesh.simplify_tolerance_px,
-                  "Merge planar cells while the mesh moves by less than this many pixels of the "
-                  "LDI (0 = keep two triangles per pixel)")
+  cmd->add_option("--simplify-deg", mesh.simplify_tolerance_deg,
+                  "Merge planar cells while the mesh moves by less than this angle in degrees, "
+                  "seen from eyes up to 0.5 m from the camera (0 = two triangles per pixel)")
       ->capture_default_str();
-  cmd->add_option("--max-block-px", mesh.max_block_px,
-                  "Largest merged block in pixels (a power of two, or 0 for none)")
+  cmd->add_option("--max-block-deg", mesh.max_block_deg,
+                  "Largest merged block in degrees (a power-of-two pixel count; 0 = no merging)")
       ->capture_default_str();
   cmd->add_option("--sky-radius-m", mesh.sky_radius_m,
                   "Radius of the sphere the sky (infinite depth) is placed on, in metres")

@@ -121,6 +121,18 @@ std::string FormatEvalMarkdown(const EvalResult& result, const EvalOptions& opti
                     result.scale_errors.size(), 100 * e[e.size() / 2], result.floor_failures);
       md << line;
     }
+    if (!result.network_height_errors.empty()) {
+      std::vector<double> e = result.network_height_errors;
+      std::sort(e.begin(), e.end());
+      const size_t within_10 = static_cast<size_t>(
+          std::upper_bound(e.begin(), e.end(), 0.10) - e.begin());
+      char line[240];
+      std::snprintf(line, sizeof(line),
+                    " Camera height from the floor fit of the unscaled network depth: median "
+                    "error %.2f%%, within 10%% in %zu of %zu scenes.",
+                    100 * e[e.size() / 2], within_10, e.size());
+      md << line;
+    }
     md << "\n\n";
   }
   for (const auto& [shift, groups] : result.cells) {
@@ -217,6 +229,8 @@ EvalResult RunEval(const EvalOptions& options) {
                            ratios.end());
           result.scale_errors.push_back(std::abs(e.scale / ratios[ratios.size() / 2] - 1.0));
         }
+        // scale = true height / fitted height of the unscaled depth.
+        result.network_height_errors.push_back(std::abs(1.0 / e.scale - 1.0));
       }
       for (const std::string& group : {scene.family, std::string("all")}) {
         result.depth[group].Add(e.depth, depth);
@@ -310,6 +324,7 @@ EvalResult RunEval(const EvalOptions& options) {
   }
   if (!result.scale_errors.empty()) {
     json["floor_scale_errors"] = result.scale_errors;
+    json["network_height_errors"] = result.network_height_errors;
     json["floor_failures"] = result.floor_failures;
   }
   const std::string md = FormatEvalMarkdown(result, options);

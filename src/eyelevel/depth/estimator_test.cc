@@ -85,8 +85,9 @@ TEST(DepthEstimatorTest, FloorFitOfUnscaledDepthFindsTheCameraHeightOnHeldOutSce
     TraceOptions trace;
     trace.width = 512;
     trace.height = 256;
-    const TracedView view = SceneTracer(scene, textures)
-                                .Render({scene.camera_xz.x(), height_m, scene.camera_xz.y()}, trace);
+    const TracedView view =
+        SceneTracer(scene, textures)
+            .Render({scene.camera_xz.x(), height_m, scene.camera_xz.y()}, trace);
     const DepthEstimate e = EstimateDepth(view.rgb, Shipped());
     ASSERT_TRUE(e.floor.has_value()) << "scene " << i;
     errors.push_back(std::abs(e.floor->camera_height / height_m - 1.0));

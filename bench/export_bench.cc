@@ -6,30 +6,23 @@
 
 #include <memory>
 
+#include "bench/bench_scenes.h"
+
 #include "eyelevel/export/gltf_export.h"
 #include "eyelevel/export/ldi_mesh.h"
 #include "eyelevel/inpaint/inpainter.h"
 #include "eyelevel/ldi/builder.h"
-#include "eyelevel/synth/families.h"
-#include "eyelevel/synth/tracer.h"
 #include "eyelevel/util/log.h"
 #include "eyelevel/util/temp_dir.h"
 
 namespace eyelevel {
 namespace {
 
-constexpr double kCaptureHeightM = 1.5;
+constexpr double kCaptureHeightM = bench::kRoomCaptureHeightM;
 
 const Ldi& RoomLdi() {
   static const Ldi ldi = [] {
-    const TextureLibrary textures = TextureLibrary::Load(TextureLibrary::DefaultFolders());
-    const SynthScene scene = GenerateScene(SceneFamily::kRoom, 11, textures);
-    const SceneTracer tracer(scene, textures);
-    TraceOptions options;
-    options.width = 1024;
-    options.height = 512;
-    const TracedView view = tracer.Render(
-        Eigen::Vector3d(scene.camera_xz.x(), kCaptureHeightM, scene.camera_xz.y()), options);
+    const TracedView& view = bench::RoomCapture();
     const std::unique_ptr<Inpainter> inpainter = MakeInpainter(InpainterKind::kDiffusion, {});
     return BuildLdi({view.rgb, ColorEncoding::kSrgb}, view.depth, &view.labels, &view.instances,
                     *inpainter, {});

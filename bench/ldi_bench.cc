@@ -7,11 +7,11 @@
 
 #include <memory>
 
+#include "bench/bench_scenes.h"
+
 #include "eyelevel/inpaint/inpainter.h"
 #include "eyelevel/ldi/builder.h"
 #include "eyelevel/render/ldi_render.h"
-#include "eyelevel/synth/families.h"
-#include "eyelevel/synth/tracer.h"
 #include "eyelevel/util/log.h"
 #include "eyelevel/util/memory.h"
 
@@ -20,19 +20,7 @@ namespace {
 
 const bool kAllocatorConfigured = (ConfigureMemoryAllocator(), true);
 
-// One 1024x512 capture of a generated room, traced once per process.
-const TracedView& RoomCapture() {
-  static const TracedView view = [] {
-    const TextureLibrary textures = TextureLibrary::Load(TextureLibrary::DefaultFolders());
-    const SynthScene scene = GenerateScene(SceneFamily::kRoom, 11, textures);
-    const SceneTracer tracer(scene, textures);
-    TraceOptions options;
-    options.width = 1024;
-    options.height = 512;
-    return tracer.Render(Eigen::Vector3d(scene.camera_xz.x(), 1.5, scene.camera_xz.y()), options);
-  }();
-  return view;
-}
+using bench::RoomCapture;
 
 const InpainterKind kKinds[] = {InpainterKind::kDiffusion, InpainterKind::kExemplar,
                                 InpainterKind::kLearned};

@@ -23,6 +23,18 @@ namespace {
 
 constexpr double kCaptureY = 1.5;
 
+// Distance along unit direction d from an eye at height eye_y (x = z = 0) to the box room below.
+double BoxDepth(const Eigen::Vector3d& d, double eye_y) {
+  double t = std::numeric_limits<double>::infinity();
+  if (d.x() > 0) t = std::min(t, 2.0 / d.x());
+  if (d.x() < 0) t = std::min(t, -2.0 / d.x());
+  if (d.z() > 0) t = std::min(t, 3.0 / d.z());
+  if (d.z() < 0) t = std::min(t, -2.5 / d.z());
+  if (d.y() > 0) t = std::min(t, (2.6 - eye_y) / d.y());
+  if (d.y() < 0) t = std::min(t, -eye_y / d.y());
+  return t;
+}
+
 // A closed box room around the eye (floor y = 0, ceiling 2.6 m, walls at x = +-2 m and
 // z = -2.5 / +3 m; the eye at (0, kCaptureY, 0)), textured by its world position: planar
 // everywhere, so every block away from the corners is simplifiable.
@@ -33,13 +45,7 @@ Ldi BoxRoomLdi(int width, int height) {
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
       const Eigen::Vector3d d = EquirectPixelToDirection(x, y, width, height);
-      double t = std::numeric_limits<double>::infinity();
-      if (d.x() > 0) t = std::min(t, 2.0 / d.x());
-      if (d.x() < 0) t = std::min(t, -2.0 / d.x());
-      if (d.z() > 0) t = std::min(t, 3.0 / d.z());
-      if (d.z() < 0) t = std::min(t, -2.5 / d.z());
-      if (d.y() > 0) t = std::min(t, (2.6 - kCaptureY) / d.y());
-      if (d.y() < 0) t = std::min(t, -kCaptureY / d.y());
+      const double t = BoxDepth(d, kCaptureY);
       depth.at(x, y) = static_cast<float>(t);
       const Eigen::Vector3d p = t * d;
       rgb.at(x, y, 0) = static_cast<float>(0.5 + 0.4 * std::sin(3.0 * p.x()));
@@ -156,14 +162,7 @@ TEST(LdiMeshTest, TheMeshIsWatertightAndSeenFromTheCaptureEyeReproducesTheDepth)
           continue;
         }
         // The true box depth from the raised eye along this pixel's ray.
-        const Eigen::Vector3d d = EquirectPixelToDirection(x, y, w, h);
-        double t = std::numeric_limits<double>::infinity();
-        if (d.x() > 0) t = std::min(t, 2.0 / d.x());
-        if (d.x() < 0) t = std::min(t, -2.0 / d.x());
-        if (d.z() > 0) t = std::min(t, 3.0 / d.z());
-        if (d.z() < 0) t = std::min(t, -2.5 / d.z());
-        if (d.y() > 0) t = std::min(t, (2.6 - kCaptureY - dy) / d.y());
-        if (d.y() < 0) t = std::min(t, -(kCaptureY + dy) / d.y());
+        const double t = BoxDepth(EquirectPixelToDirection(x, y, w, h), kCaptureY + dy);
         worst = std::max(worst, std::abs(seen.at(x, y) - t) / t);
       }
     }

@@ -124,8 +124,8 @@ std::string FormatEvalMarkdown(const EvalResult& result, const EvalOptions& opti
     if (!result.network_height_errors.empty()) {
       std::vector<double> e = result.network_height_errors;
       std::sort(e.begin(), e.end());
-      const size_t within_10 = static_cast<size_t>(
-          std::upper_bound(e.begin(), e.end(), 0.10) - e.begin());
+      const size_t within_10 =
+          static_cast<size_t>(std::upper_bound(e.begin(), e.end(), 0.10) - e.begin());
       char line[240];
       std::snprintf(line, sizeof(line),
                     " Camera height from the floor fit of the unscaled network depth: median "

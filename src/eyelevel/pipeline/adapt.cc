@@ -348,21 +348,17 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     }();
     spdlog::info("LDI: {} depth edges, {} inpainted regions, {} hidden samples in {} layers",
                  stats.edges, stats.regions, stats.inpainted_samples, ldi.num_layers());
+    LdiMetadata meta;  // Provenance of the saved LDI and of the exported scene.
+    meta.source = options.input.string();
+    meta.inpainter = std::string(inpainter->name());
+    meta.max_shift_m = build.max_shift_m;
+    meta.capture_height_m = options.capture_height_m;
     if (!options.ldi_out.empty()) {
-      LdiMetadata meta;
-      meta.source = options.input.string();
-      meta.inpainter = std::string(inpainter->name());
-      meta.max_shift_m = build.max_shift_m;
-      meta.capture_height_m = options.capture_height_m;
       SaveLdi(options.ldi_out, ldi, meta);
       report.written.push_back(options.ldi_out);
     }
     if (!options.export_glb.empty()) {
       ScopedTimer export_timer("export glTF");
-      LdiMetadata meta;
-      meta.source = options.input.string();
-      meta.inpainter = std::string(inpainter->name());
-      meta.capture_height_m = options.capture_height_m;
       GltfExportOptions g;
       g.output = options.export_glb;
       g.capture_height_m = options.capture_height_m;

@@ -121,16 +121,24 @@ std::string FormatEvalMarkdown(const EvalResult& result, const EvalOptions& opti
                     result.scale_errors.size(), 100 * e[e.size() / 2], result.floor_failures);
       md << line;
     }
-    if (!result.network_height_errors.empty()) {
-      std::vector<double> e = result.network_height_errors;
+    if (!result.network_height_ratios.empty()) {
+      std::vector<double> e, signed_error;
+      for (const double r : result.network_height_ratios) {
+        e.push_back(std::abs(r - 1.0));
+        signed_error.push_back(r - 1.0);
+      }
       std::sort(e.begin(), e.end());
+      std::sort(signed_error.begin(), signed_error.end());
       const size_t within_10 =
           static_cast<size_t>(std::upper_bound(e.begin(), e.end(), 0.10) - e.begin());
-      char line[240];
+      char line[300];
       std::snprintf(line, sizeof(line),
                     " Camera height from the floor fit of the unscaled network depth: median "
-                    "error %.2f%%, within 10%% in %zu of %zu scenes.",
-                    100 * e[e.size() / 2], within_10, e.size());
+                    "error %.2f%%, within 10%% in %zu of %zu scenes, median signed error "
+                    "%+.2f%% (range %+.1f%% to %+.1f%%).",
+                    100 * e[e.size() / 2], within_10, e.size(),
+                    100 * signed_error[signed_error.size() / 2], 100 * signed_error.front(),
+                    100 * signed_error.back());
       md << line;
     }
     md << "\n\n";
@@ -230,7 +238,7 @@ EvalResult RunEval(const EvalOptions& options) {
           result.scale_errors.push_back(std::abs(e.scale / ratios[ratios.size() / 2] - 1.0));
         }
         // scale = true height / fitted height of the unscaled depth.
-        result.network_height_errors.push_back(std::abs(1.0 / e.scale - 1.0));
+        result.network_height_ratios.push_back(1.0 / e.scale);
       }
       for (const std::string& group : {scene.family, std::string("all")}) {
         result.depth[group].Add(e.depth, depth);
@@ -324,7 +332,7 @@ EvalResult RunEval(const EvalOptions& options) {
   }
   if (!result.scale_errors.empty()) {
     json["floor_scale_errors"] = result.scale_errors;
-    json["network_height_errors"] = result.network_height_errors;
+    json["network_height_ratios"] = result.network_height_ratios;
     json["floor_failures"] = result.floor_failures;
   }
   const std::string md = FormatEvalMarkdown(result, options);

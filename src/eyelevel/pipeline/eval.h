@@ -60,9 +60,9 @@ struct EvalResult {
   // scale is the median of truth / raw network depth over the valid pixels.
   std::vector<double> scale_errors;
   int floor_failures = 0;  // Scenes whose floor fit failed (network scale used there).
-  // With floor_scale: |camera height the floor fit finds in the unscaled network depth / the
-  // true one - 1| per scene (how metric the network's own scale is).
-  std::vector<double> network_height_errors;
+  // With floor_scale: camera height the floor fit finds in the unscaled network depth / the true
+  // one, per scene (how metric the network's own scale is: > 1 = the network sees a larger scene).
+  std::vector<double> network_height_ratios;
   int scenes = 0;
   double seconds = 0.0;
 };

@@ -313,9 +313,16 @@ TEST_F(CliTest, ReducedBenchSetSynthesizesAndEvaluates) {
   const std::string text2((std::istreambuf_iterator<char>(md2)), {});
   EXPECT_NE(text2.find("Estimated depth against the truth"), std::string::npos) << text2;
   EXPECT_NE(text2.find("Floor-fit scale error"), std::string::npos) << text2;
+  EXPECT_NE(text2.find("median signed error"), std::string::npos) << text2;
   for (const char* family : {"room", "corridor", "park", "street"}) {
     EXPECT_NE(text2.find(std::string("| ") + family + " | 0."), std::string::npos) << family;
   }
+  // One signed camera-height ratio per scene whose floor was fitted, each a positive number.
+  std::ifstream json2(Path("r2") + "/report.json");
+  const nlohmann::json report2 = nlohmann::json::parse(json2);
+  const auto& ratios = report2.at("network_height_ratios");
+  EXPECT_EQ(ratios.size() + report2.at("floor_failures").get<size_t>(), 4u);
+  for (const auto& r : ratios) EXPECT_GT(r.get<double>(), 0.0);
   const RunResult bad = RunEyelevel("eval " + Path("bench") + " --depth network -o " + Path("r3"));
   EXPECT_NE(bad.exit_code, 0);
   const RunResult bad_scale =

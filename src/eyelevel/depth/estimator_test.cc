@@ -73,8 +73,9 @@ TEST(DepthEstimatorTest, ShippedWeightsGiveDepthWhoseFloorIsAtTheTrueHeight) {
 
 // The network's metric scale: the floor fit of the unscaled depth finds the true camera height
 // within 10% (median over eight generated indoor scenes never trained on, at camera heights
-// 1.25-1.67 m). A single scene misses it by chance: on the 40 bench scenes the shipped weights
-// are within 10% on 30 (median error 6.2%).
+// 1.25-1.67 m). A single scene can miss it: on the 40 bench scenes the shipped weights are within
+// 10% on 36 (median error 3.9%), and on examples/synth_room they are 10.1% low. The shipped
+// weights give a median of 4.9% here (7 of 8 within 10%).
 TEST(DepthEstimatorTest, FloorFitOfUnscaledDepthFindsTheCameraHeightOnHeldOutScenes) {
   const TextureLibrary textures = TextureLibrary::Load(TextureLibrary::DefaultFolders());
   std::vector<double> errors;

@@ -62,11 +62,12 @@ TEST(DepthEstimatorTest, ShippedWeightsGiveDepthWhoseFloorIsAtTheTrueHeight) {
   EXPECT_EQ(positive, e.depth.num_pixels());
   // Depth in the right range on most of a room never seen in training.
   EXPECT_GT(static_cast<double>(within_25) / static_cast<double>(valid), 0.5);
-  // A floor is found in the unscaled depth, below the camera; how close its height is to the
-  // true one is measured over many scenes (next test): on one scene it is a draw.
+  // The floor fit of the unscaled depth puts the camera within 10% of its true height (the
+  // shipped weights: 1.227 for 1.302 m, -5.8%). One scene is a draw (the stage-3 weights were
+  // 10.1% low here); the next test measures the criterion over many scenes.
   ASSERT_TRUE(e.floor.has_value());
-  EXPECT_GT(e.floor->camera_height, 0.5 * room.capture_height_m);
-  EXPECT_LT(e.floor->camera_height, 2.0 * room.capture_height_m);
+  EXPECT_NEAR(e.floor->camera_height / room.capture_height_m, 1.0, 0.10)
+      << "camera height " << e.floor->camera_height << " for a true " << room.capture_height_m;
   EXPECT_EQ(e.scale, 1.0);
   EXPECT_EQ(e.scale_source, "network (unscaled)");
 }
@@ -74,8 +75,8 @@ TEST(DepthEstimatorTest, ShippedWeightsGiveDepthWhoseFloorIsAtTheTrueHeight) {
 // The network's metric scale: the floor fit of the unscaled depth finds the true camera height
 // within 10% (median over eight generated indoor scenes never trained on, at camera heights
 // 1.25-1.67 m). A single scene can miss it: on the 40 bench scenes the shipped weights are within
-// 10% on 36 (median error 3.9%), and on examples/synth_room they are 10.1% low. The shipped
-// weights give a median of 4.9% here (7 of 8 within 10%).
+// 10% on 37 (median error 3.2%). They give a median of 3.1% here (8 of 8 within 10%; the stage-3
+// weights gave 4.9%, 7 of 8).
 TEST(DepthEstimatorTest, FloorFitOfUnscaledDepthFindsTheCameraHeightOnHeldOutScenes) {
   const TextureLibrary textures = TextureLibrary::Load(TextureLibrary::DefaultFolders());
   std::vector<double> errors;

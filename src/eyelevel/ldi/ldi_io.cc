@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -12,7 +13,10 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "eyelevel/image/decode.h"
 #include "eyelevel/util/error.h"
+#include "eyelevel/util/fs.h"
+#include "eyelevel/util/limits.h"
 
 namespace eyelevel {
 namespace fs = std::filesystem;
@@ -37,15 +41,23 @@ void Write(const fs::path& path, const cv::Mat& mat) {
   if (!ok) throw Error("cannot write " + path.string());
 }
 
+constexpr uintmax_t kMaxManifestBytes = 1 << 20;  // A real manifest is about 2 KB.
+constexpr const char* kLayerKeys[] = {"color", "depth", "labels", "links", "matte"};
+
 cv::Mat Read(const fs::path& path, int type, int width, int height) {
-  if (!fs::is_regular_file(path)) throw Error("LDI file missing: " + path.string());
-  cv::Mat mat;
-  try {
-    mat = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw Error("cannot read " + path.string() + ": " + e.what());
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) throw Error("LDI file missing: " + path.string());
+  if (!fs::is_regular_file(status)) {
+    throw Error(path.string() + ": LDI layer file is not a regular file");
   }
-  if (mat.empty()) throw Error("cannot read " + path.string());
+  const ImageHeader header = ReadImageHeader(path, "LDI layer file");
+  if (header.width != width || header.height != height) {
+    throw Error(path.string() + ": expected a " + std::to_string(width) + "x" +
+                std::to_string(height) + " image of the LDI's layout, the file is " +
+                std::to_string(header.width) + "x" + std::to_string(header.height));
+  }
+  const cv::Mat mat = DecodeImageFile(path, "LDI layer file");
   if (mat.type() != type || mat.cols != width || mat.rows != height) {
     throw Error(path.string() + ": expected a " + std::to_string(width) + "x" +
                 std::to_string(height) + " image of the LDI's layout");
@@ -57,23 +69,84 @@ cv::Mat Read(const fs::path& path, int type, int width, int height) {
 // down (OpenCV orders BGRA).
 constexpr int kLinkChannel[kNumLinkDirs] = {2, 1, 0, 3};
 
+// The layer file a manifest names under `key`: a plain file name in the LDI folder (no folder
+// part, no "..", not absolute), so a manifest can never make the reader open another file.
+fs::path LayerPath(const fs::path& folder, const fs::path& manifest_path,
+                   const nlohmann::json& layer, int k, const char* key) {
+  const std::string where = manifest_path.string() + ": layer " + std::to_string(k);
+  if (!layer.is_object() || !layer.contains(key) || !layer[key].is_string()) {
+    throw Error(where + " has no " + key + " file name");
+  }
+  const std::string name = layer[key].get<std::string>();
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos ||
+      name.find('\0') != std::string::npos) {
+    throw Error(where + " names " + key + " file '" + name +
+                "', which is not a file name inside the LDI folder");
+  }
+  return folder / name;
+}
+
+// Parses `folder`/manifest.json (a regular file of at most 1 MB holding a JSON object).
+nlohmann::json ReadManifest(const fs::path& folder) {
+  const fs::path manifest_path = folder / "manifest.json";
+  std::error_code ec;
+  if (!fs::is_regular_file(manifest_path, ec)) {
+    throw Error(folder.string() + " is not an LDI folder (no manifest.json)");
+  }
+  if (fs::file_size(manifest_path, ec) > kMaxManifestBytes) {
+    throw Error(manifest_path.string() + ": too large for an LDI manifest");
+  }
+  nlohmann::json manifest;
+  try {
+    std::ifstream in(manifest_path);
+    manifest = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(manifest_path.string() + ": not valid JSON (" + e.what() + ")");
+  }
+  if (!manifest.is_object()) throw Error(manifest_path.string() + ": not a JSON object");
+  return manifest;
+}
+
+// Returns normally when `folder` is an LDI that SaveLdi may replace: its manifest says it is
+// one, and it holds nothing but the manifest and the layer files the manifest names (so nothing a
+// user put there is deleted). Throws Error saying why not otherwise.
+void CheckReplaceableLdi(const fs::path& folder) {
+  const std::string refuse = "refusing to replace " + folder.string() + ": ";
+  nlohmann::json manifest;
+  try {
+    manifest = ReadManifest(folder);
+  } catch (const Error& e) {
+    throw Error(refuse + "it is not an EyeLevel LDI (" + e.what() + ")");
+  }
+  if (!manifest.contains("format") || manifest["format"] != kFormatName) {
+    throw Error(refuse + "its manifest.json is not an EyeLevel LDI manifest");
+  }
+  std::vector<std::string> known = {"manifest.json"};
+  if (manifest.contains("layers") && manifest["layers"].is_array()) {
+    for (const nlohmann::json& layer : manifest["layers"]) {
+      if (!layer.is_object()) continue;
+      for (const char* key : kLayerKeys) {
+        if (layer.contains(key) && layer[key].is_string()) known.push_back(layer[key]);
+      }
+    }
+  }
+  std::error_code ec;
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const bool listed = std::find(known.begin(), known.end(), name) != known.end();
+    if (!listed || !it->is_regular_file()) {
+      throw Error(refuse + "it holds " + name + ", which is not part of the LDI");
+    }
+  }
+  if (ec) throw Error(refuse + "cannot list it (" + ec.message() + ")");
+}
+
 }  // namespace
 
 void SaveLdi(const fs::path& path, const Ldi& ldi, const LdiMetadata& metadata) {
   const int w = ldi.width(), h = ldi.height(), layers = ldi.num_layers();
   if (path.empty()) throw Error("LDI output path is empty");
-  if (fs::exists(path) && !fs::is_regular_file(path / "manifest.json")) {
-    throw Error("refusing to replace " + path.string() + ": it exists and is not an LDI folder");
-  }
-  const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
-  if (!fs::is_directory(parent)) throw Error("output folder does not exist: " + parent.string());
-  const fs::path tmp = parent / (path.filename().string() + ".tmp-" + std::to_string(getpid()));
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  if (!fs::create_directory(tmp, ec)) {
-    throw Error("cannot create " + tmp.string() + ": " + ec.message());
-  }
-  try {
+  ReplaceFolderAtomically(path, CheckReplaceableLdi, [&](StagingFolder& staging) {
     // Pixel -> sample of each layer.
     std::vector<cv::Mat> color(layers), depth(layers), labels(layers), links(layers), matte(layers);
     for (int k = 0; k < layers; ++k) {
@@ -116,84 +189,93 @@ void SaveLdi(const fs::path& path, const Ldi& ldi, const LdiMetadata& metadata) 
       layer["labels"] = LayerFile(k, "labels", ".png");
       layer["links"] = LayerFile(k, "links", ".png");
       layer["matte"] = LayerFile(k, "matte", ".png");
-      Write(tmp / layer["color"].get<std::string>(), color[k]);
-      Write(tmp / layer["depth"].get<std::string>(), depth[k]);
-      Write(tmp / layer["labels"].get<std::string>(), labels[k]);
-      Write(tmp / layer["links"].get<std::string>(), links[k]);
-      Write(tmp / layer["matte"].get<std::string>(), matte[k]);
+      Write(staging.File(layer["color"]), color[k]);
+      Write(staging.File(layer["depth"]), depth[k]);
+      Write(staging.File(layer["labels"]), labels[k]);
+      Write(staging.File(layer["links"]), links[k]);
+      Write(staging.File(layer["matte"]), matte[k]);
       manifest["layers"].push_back(layer);
     }
-    std::ofstream out(tmp / "manifest.json");
+    const fs::path manifest_path = staging.File("manifest.json");
+    std::ofstream out(manifest_path);
     out << manifest.dump(2) << "\n";
     out.close();
-    if (!out) throw Error("cannot write " + (tmp / "manifest.json").string());
-    if (fs::exists(path)) fs::remove_all(path);
-    fs::rename(tmp, path);
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
-  }
+    if (!out) throw Error("cannot write " + manifest_path.string());
+  });
 }
 
 Ldi LoadLdi(const fs::path& path, LdiMetadata* metadata) {
   const fs::path manifest_path = path / "manifest.json";
-  if (!fs::is_regular_file(manifest_path)) {
-    throw Error(path.string() + " is not an LDI folder (no manifest.json)");
-  }
-  nlohmann::json manifest;
-  try {
-    std::ifstream in(manifest_path);
-    manifest = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(manifest_path.string() + ": not valid JSON (" + e.what() + ")");
-  }
-  int w = 0, h = 0, version = 0;
-  std::string encoding;
-  nlohmann::json layers;
-  try {
-    if (manifest.at("format").get<std::string>() != kFormatName) {
-      throw Error(manifest_path.string() + ": not an eyelevel LDI manifest");
+  const nlohmann::json manifest = ReadManifest(path);
+  const std::string where = manifest_path.string() + ": ";
+  const auto field = [&](const char* key) -> const nlohmann::json& {
+    if (!manifest.contains(key)) throw Error(where + "missing field \"" + key + "\"");
+    return manifest[key];
+  };
+  // A number field that must be finite and at least `min` (above it when `strict`).
+  const auto number = [&](const char* key, double min, bool strict) {
+    const nlohmann::json& v = field(key);
+    const double x = v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
+    if (!std::isfinite(x) || x < min || (strict && x == min)) {
+      throw Error(where + "\"" + key + "\" must be a number " +
+                  (strict ? "above " : "of at least ") + std::to_string(min) + ", got " + v.dump());
     }
-    version = manifest.at("version").get<int>();
-    w = manifest.at("width").get<int>();
-    h = manifest.at("height").get<int>();
-    encoding = manifest.at("encoding").get<std::string>();
-    layers = manifest.at("layers");
-    if (metadata) {
-      metadata->source = manifest.value("source", "");
-      metadata->inpainter = manifest.value("inpainter", "");
-      metadata->max_shift_m = manifest.value("max_shift_m", 0.0);
-      if (manifest.contains("capture_height_m")) {
-        metadata->capture_height_m = manifest["capture_height_m"].get<double>();
-      }
+    return x;
+  };
+  const auto integer = [&](const char* key) {
+    const nlohmann::json& v = field(key);
+    if (!v.is_number_integer()) {
+      throw Error(where + "\"" + key + "\" must be an integer, got " + v.dump());
     }
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(manifest_path.string() + ": missing or malformed field (" + e.what() + ")");
+    const int64_t x = v.get<int64_t>();
+    if (x < 0 || x > std::numeric_limits<int>::max()) {
+      throw Error(where + "\"" + key + "\" is out of range: " + v.dump());
+    }
+    return static_cast<int>(x);
+  };
+  if (!field("format").is_string() || field("format") != kFormatName) {
+    throw Error(where + "not an eyelevel LDI manifest");
   }
-  if (version != kLdiFormatVersion) {
-    throw Error(manifest_path.string() + ": LDI format version " + std::to_string(version) +
+  const nlohmann::json& version_field = field("version");
+  if (!version_field.is_number_integer() || version_field.get<int64_t>() != kLdiFormatVersion) {
+    throw Error(where + "LDI format version " + version_field.dump() +
                 " is not supported (this eyelevel reads version " +
                 std::to_string(kLdiFormatVersion) + ")");
   }
+  const int w = integer("width"), h = integer("height");
+  if (w != 2 * h) {
+    throw Error(where + "the LDI must be 2:1, got " + std::to_string(w) + "x" + std::to_string(h));
+  }
+  CheckImageSize(w, h, manifest_path.string());
+  const std::string encoding = field("encoding").is_string() ? field("encoding").get<std::string>()
+                                                             : field("encoding").dump();
   if (encoding != "srgb" && encoding != "linear") {
-    throw Error(manifest_path.string() + ": unknown colour encoding '" + encoding + "'");
+    throw Error(where + "unknown colour encoding '" + encoding + "'");
   }
+  const nlohmann::json& layers = field("layers");
   if (!layers.is_array() || layers.empty() || layers.size() > 255) {
-    throw Error(manifest_path.string() + ": needs 1 to 255 layers");
+    throw Error(where + "needs 1 to 255 layers");
   }
+  // Provenance: checked whether or not the caller asked for it.
+  const auto text = [&](const char* key) {
+    return manifest.contains(key) && manifest[key].is_string() ? manifest[key].get<std::string>()
+                                                               : std::string();
+  };
+  LdiMetadata read;
+  read.source = text("source");
+  read.inpainter = text("inpainter");
+  read.max_shift_m = manifest.contains("max_shift_m") ? number("max_shift_m", 0.0, false) : 0.0;
+  if (manifest.contains("capture_height_m")) {
+    read.capture_height_m = number("capture_height_m", 0.0, true);
+  }
+  if (metadata) *metadata = read;
   Ldi ldi(w, h, encoding == "srgb" ? ColorEncoding::kSrgb : ColorEncoding::kLinear);
   const int num_layers = static_cast<int>(layers.size());
   std::vector<cv::Mat> links(num_layers);
   // Sample index of each (layer, pixel), -1 when absent.
   std::vector<std::vector<int32_t>> index(num_layers);
   for (int k = 0; k < num_layers; ++k) {
-    auto file = [&](const char* key) {
-      try {
-        return path / layers[k].at(key).get<std::string>();
-      } catch (const nlohmann::json::exception&) {
-        throw Error(manifest_path.string() + ": layer " + std::to_string(k) + " has no " + key);
-      }
-    };
+    auto file = [&](const char* key) { return LayerPath(path, manifest_path, layers[k], k, key); };
     const cv::Mat color = Read(file("color"), CV_32FC3, w, h);
     const cv::Mat depth = Read(file("depth"), CV_32FC1, w, h);
     const cv::Mat labels = Read(file("labels"), CV_8UC1, w, h);
@@ -207,8 +289,17 @@ Ldi LoadLdi(const fs::path& path, LdiMetadata* metadata) {
           if (k == 0) throw Error(file("depth").string() + ": layer 0 must cover every pixel");
           continue;
         }
-        LdiSample s;
         const cv::Vec3f& c = color.at<cv::Vec3f>(y, x);
+        const std::string at = " at pixel " + std::to_string(x) + "," + std::to_string(y);
+        if (!(d > 0.0f)) throw Error(file("depth").string() + ": depth " + std::to_string(d) + at);
+        if (!std::isfinite(c[0]) || !std::isfinite(c[1]) || !std::isfinite(c[2])) {
+          throw Error(file("color").string() + ": colour is not finite" + at);
+        }
+        if (labels.at<uint8_t>(y, x) >= kNumSemanticClasses) {
+          throw Error(file("labels").string() + ": label " +
+                      std::to_string(labels.at<uint8_t>(y, x)) + " is not a DESIGN.md class" + at);
+        }
+        LdiSample s;
         s.rgb = {c[2], c[1], c[0]};
         s.depth_m = d;
         s.x = x;

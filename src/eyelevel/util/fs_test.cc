@@ -2,7 +2,10 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <stdlib.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -14,6 +17,7 @@
 
 #include "eyelevel/util/error.h"
 #include "eyelevel/util/temp_dir.h"
+#include "eyelevel/util/temp_files.h"
 #include "eyelevel/util/test_support.h"
 
 namespace eyelevel {
@@ -231,6 +235,163 @@ TEST_F(FsTest, CheckOutputPathRejectsSameNotYetExistingPath) {
   const fs::path path = Path("future.png");
   EXPECT_THAT(ErrorMessage([&] { CheckOutputPath(path, {dir_ / "sub" / ".." / "future.png"}); }),
               HasSubstr("same file"));
+}
+
+// The id of a process that has exited (a child that was waited for), for stale temporaries.
+int DeadPid() {
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  int status = 0;
+  waitpid(child, &status, 0);
+  return child;
+}
+
+TEST_F(FsTest, WriteAtomicallyReplacesTheTargetOfASymlinkAndKeepsTheLink) {
+  WriteText(Path("real.txt"), "old");
+  fs::create_symlink(Path("real.txt"), Path("link.txt"));
+  WriteAtomically(Path("link.txt"), [](const fs::path& tmp) { WriteText(tmp, "new"); });
+  EXPECT_TRUE(fs::is_symlink(Path("link.txt")));
+  EXPECT_EQ(ReadText(Path("real.txt")), "new");
+  EXPECT_EQ(Entries(), (std::set<std::string>{"real.txt", "link.txt"}));
+}
+
+TEST_F(FsTest, WriteAtomicallyRefusesAFifoAndAFolder) {
+  ASSERT_EQ(mkfifo(Path("pipe").c_str(), 0600), 0);
+  fs::create_directory(Path("folder.png"));
+  bool called = false;
+  EXPECT_THAT(
+      ErrorMessage([&] { WriteAtomically(Path("pipe"), [&](const fs::path&) { called = true; }); }),
+      AllOf(HasSubstr("pipe"), HasSubstr("a FIFO")));
+  EXPECT_THAT(ErrorMessage([&] {
+                WriteAtomically(Path("folder.png"), [&](const fs::path&) { called = true; });
+              }),
+              HasSubstr("a folder"));
+  EXPECT_FALSE(called);
+  EXPECT_TRUE(fs::is_fifo(Path("pipe")));
+}
+
+TEST_F(FsTest, CheckOutputPathRefusesFifosAndPathsInsideInputFolders) {
+  ASSERT_EQ(mkfifo(Path("pipe.png").c_str(), 0600), 0);
+  EXPECT_THAT(ErrorMessage([&] { CheckOutputPath(Path("pipe.png"), {}); }), HasSubstr("a FIFO"));
+  fs::create_directory(Path("scene.ldi"));
+  WriteText(Path("scene.ldi") / "layer0_labels.png", "x");
+  EXPECT_THAT(ErrorMessage([&] {
+                CheckOutputPath(Path("scene.ldi") / "layer0_labels.png", {Path("scene.ldi")});
+              }),
+              HasSubstr("same file"));
+  EXPECT_THAT(
+      ErrorMessage([&] { CheckOutputPath(Path("scene.ldi") / "new.png", {Path("scene.ldi")}); }),
+      HasSubstr("inside the input folder"));
+  EXPECT_THAT(ErrorMessage([&] {
+                CheckOutputPath(dir_ / "." / "scene.ldi" / "sub", {Path("scene.ldi") / ""},
+                                OutputKind::kFolder);
+              }),
+              HasSubstr("inside the input folder"));
+  EXPECT_NO_THROW(CheckOutputPath(Path("scene.ldi2.png"), {Path("scene.ldi")}));
+  EXPECT_THAT(ErrorMessage([&] { CheckOutputPath(Path("pipe.png"), {}, OutputKind::kFolder); }),
+              HasSubstr("a FIFO"));
+}
+
+TEST_F(FsTest, StaleTemporariesOfDeadProcessesAreRemovedLiveOnesKept) {
+  const int dead = DeadPid();
+  const std::string stale = ".out.eyelevel-tmp" + std::to_string(dead) + "-0.png";
+  const std::string live = ".out.eyelevel-tmp1-0.png";                    // pid 1 always exists.
+  const std::string user = ".notes.tmp" + std::to_string(dead) + ".png";  // Not our name.
+  WriteText(Path(stale), "half");
+  WriteText(Path(live), "busy");
+  WriteText(Path(user), "mine");
+  fs::create_directory(Path("a.ldi.eyelevel-tmp" + std::to_string(dead)));
+  WriteAtomically(Path("out.png"), [](const fs::path& tmp) { WriteText(tmp, "png"); });
+  EXPECT_EQ(Entries(), (std::set<std::string>{"out.png", live, user}));
+}
+
+TEST_F(FsTest, ReplaceFolderAtomicallyAsksBeforeReplacing) {
+  fs::create_directory(Path("app"));
+  WriteText(Path("app") / "manifest.json", "{\"name\": \"web app\"}");
+  bool written = false;
+  EXPECT_THAT(ErrorMessage([&] {
+                ReplaceFolderAtomically(
+                    Path("app"), [](const fs::path&) { throw Error("not ours"); },
+                    [&](StagingFolder&) { written = true; });
+              }),
+              HasSubstr("not ours"));
+  EXPECT_FALSE(written);
+  EXPECT_EQ(ReadText(Path("app") / "manifest.json"), "{\"name\": \"web app\"}");
+  WriteText(Path("file"), "x");
+  fs::create_directory_symlink(Path("app"), Path("link"));
+  const auto keep = [](const fs::path&) {};
+  const auto write = [](StagingFolder& s) { WriteText(s.File("a.txt"), "a"); };
+  EXPECT_THAT(ErrorMessage([&] { ReplaceFolderAtomically(Path("file"), keep, write); }),
+              HasSubstr("a file"));
+  EXPECT_THAT(ErrorMessage([&] { ReplaceFolderAtomically(Path("link"), keep, write); }),
+              HasSubstr("symbolic link"));
+  EXPECT_EQ(Entries(), (std::set<std::string>{"app", "file", "link"}));
+}
+
+TEST_F(FsTest, ReplaceFolderAtomicallyReplacesAndLeavesNothingBehind) {
+  const auto ok = [](const fs::path&) {};
+  ReplaceFolderAtomically(Path("out.ldi"), ok,
+                          [](StagingFolder& s) { WriteText(s.File("one.txt"), "1"); });
+  ReplaceFolderAtomically(Path("out.ldi"), ok,
+                          [](StagingFolder& s) { WriteText(s.File("two.txt"), "2"); });
+  EXPECT_EQ(Entries(), std::set<std::string>{"out.ldi"});
+  EXPECT_FALSE(fs::exists(Path("out.ldi") / "one.txt"));
+  EXPECT_EQ(ReadText(Path("out.ldi") / "two.txt"), "2");
+  // A failing writer leaves the old folder as it was.
+  EXPECT_THROW(ReplaceFolderAtomically(Path("out.ldi"), ok,
+                                       [](StagingFolder& s) {
+                                         WriteText(s.File("three.txt"), "3");
+                                         throw WriterFailure("disk full");
+                                       }),
+               WriterFailure);
+  EXPECT_EQ(Entries(), std::set<std::string>{"out.ldi"});
+  EXPECT_EQ(ReadText(Path("out.ldi") / "two.txt"), "2");
+}
+
+TEST_F(FsTest, ReplaceFolderAtomicallyRestoresAFolderAKilledRunMovedAside) {
+  // A run killed between its two renames left only NAME.eyelevel-old<pid>.
+  const int dead = DeadPid();
+  const fs::path aside = Path("scene.ldi.eyelevel-old" + std::to_string(dead));
+  fs::create_directory(aside);
+  WriteText(aside / "keep.txt", "old");
+  bool asked = false;
+  ReplaceFolderAtomically(
+      Path("scene.ldi"), [&](const fs::path& p) { asked = fs::exists(p / "keep.txt"); },
+      [](StagingFolder& s) { WriteText(s.File("new.txt"), "new"); });
+  EXPECT_TRUE(asked) << "the restored folder is the one asked about";
+  EXPECT_EQ(Entries(), std::set<std::string>{"scene.ldi"});
+  EXPECT_EQ(ReadText(Path("scene.ldi") / "new.txt"), "new");
+}
+
+TEST_F(FsTest, ASignalRemovesRegisteredTemporaries) {
+  const fs::path file = Path("half.png");
+  const fs::path folder = Path("half.ldi");
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    InstallTempCleanupOnSignals();
+    const ScopedTempPath f(file, false);
+    WriteText(file, "half");
+    fs::create_directory(folder);
+    const ScopedTempPath d(folder, true);
+    const ScopedTempPath inner(folder / "layer0.exr", false);
+    WriteText(folder / "layer0.exr", "x");
+    raise(SIGTERM);
+    _exit(0);  // Not reached: the handler re-raises with the default action.
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << status;
+  EXPECT_TRUE(Entries().empty()) << *Entries().begin();
+}
+
+TEST(TempOwnerPidTest, ReadsThePidAfterTheMarker) {
+  EXPECT_EQ(TempOwnerPid(".a.eyelevel-tmp123-4.png", ".eyelevel-tmp"), 123);
+  EXPECT_EQ(TempOwnerPid("a.ldi.eyelevel-tmp77", ".eyelevel-tmp"), 77);
+  EXPECT_EQ(TempOwnerPid("a.ldi.eyelevel-tmpx", ".eyelevel-tmp"), 0);
+  EXPECT_EQ(TempOwnerPid("a.ldi.eyelevel-tmp12x", ".eyelevel-tmp"), 0);
+  EXPECT_EQ(TempOwnerPid("plain.png", ".eyelevel-tmp"), 0);
+  EXPECT_EQ(TempOwnerPid("a.eyelevel-tmp99999999999", ".eyelevel-tmp"), 0);
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <new>
+#include <string>
 #include <vector>
 
 #include "eyelevel/util/error.h"
@@ -27,7 +29,15 @@ class Image {
     EL_CHECK_GE(width, 0);
     EL_CHECK_GE(height, 0);
     EL_CHECK_GT(channels, 0);
-    data_.assign(static_cast<size_t>(width) * height * channels, fill);
+    const size_t count = static_cast<size_t>(width) * height * channels;
+    try {
+      data_.assign(count, fill);
+    } catch (const std::bad_alloc&) {
+      throw OutOfMemoryError("a " + std::to_string(width) + "x" + std::to_string(height) + "x" +
+                             std::to_string(channels) + " image of " + std::to_string(sizeof(T)) +
+                             "-byte values, " +
+                             ByteSizeText(static_cast<double>(count) * sizeof(T)));
+    }
   }
 
   int width() const { return width_; }
@@ -79,5 +89,8 @@ using DepthMap = ImageF;
 
 // Semantic labels (DESIGN.md class ids), one uint8 per pixel.
 using LabelMap = ImageU8;
+
+// Number of DESIGN.md semantic classes: ids 0 (void) to 10 (structure).
+inline constexpr int kNumSemanticClasses = 11;
 
 }  // namespace eyelevel

@@ -15,6 +15,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "eyelevel/image/decode.h"
 #include "eyelevel/util/error.h"
 #include "eyelevel/util/fs.h"
 #include "eyelevel/util/threads.h"
@@ -86,20 +87,7 @@ int FirstChannel(const cv::Mat& mat) { return mat.channels() >= 3 ? 2 : 0; }
 
 // Decodes `path` with all channels and bit depth kept; `what` names the file's role in errors.
 cv::Mat ReadMat(const fs::path& path, const std::string& what) {
-  CheckInputFile(path, what);
-  cv::Mat mat;
-  try {
-    mat = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    throw Error(path.string() + ": cannot read " + what + " (" + OneLine(e.err) + ")");
-  } catch (const std::exception& e) {
-    throw Error(path.string() + ": cannot read " + what + " (" + OneLine(e.what()) + ")");
-  }
-  if (mat.empty()) {
-    throw Error(path.string() + ": cannot read " + what +
-                " (not a supported image format, or the file is corrupt)");
-  }
-  return mat;
+  return DecodeImageFile(path, what);
 }
 
 // Encodes `mat` to `path` atomically; the format follows the extension of `path`.
@@ -386,6 +374,11 @@ LabelMap ReadLabels(const fs::path& path) {
         throw Error(path.string() + ": label map must be single-channel (pixel " +
                     std::to_string(x) + "," + std::to_string(y) +
                     " has different colour channels)");
+      }
+      if (px[0] >= kNumSemanticClasses) {
+        throw Error(path.string() + ": label map has value " + std::to_string(px[0]) +
+                    " at pixel " + std::to_string(x) + "," + std::to_string(y) +
+                    "; DESIGN.md classes are 0 to " + std::to_string(kNumSemanticClasses - 1));
       }
       labels.at(x, y) = px[0];
     }

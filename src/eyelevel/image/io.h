@@ -46,7 +46,8 @@ DepthMap ReadDepth(const std::filesystem::path& path, const DepthReadOptions& op
 // Writes a single-channel float EXR in metres (NaN / inf are kept). The extension must be .exr.
 void WriteDepth(const std::filesystem::path& path, const DepthMap& depth);
 
-// Reads an 8-bit single-channel label PNG (DESIGN.md class ids).
+// Reads an 8-bit single-channel label PNG (DESIGN.md class ids); a value outside 0 to
+// kNumSemanticClasses - 1 is an Error naming the pixel.
 LabelMap ReadLabels(const std::filesystem::path& path);
 
 // Writes an 8-bit single-channel PNG (labels, masks). The extension must be .png.

@@ -15,6 +15,16 @@ class Error : public std::runtime_error {
   explicit Error(const std::string& message) : std::runtime_error(message) {}
 };
 
+// An allocation that failed: the message says what was being allocated and its size ("a
+// 100000x50000x3 float image, 55.9 GiB"); main() adds the stage that was running.
+class OutOfMemoryError : public Error {
+ public:
+  using Error::Error;
+};
+
+// "12.3 MiB" / "55.9 GiB": a byte count for messages.
+std::string ByteSizeText(double bytes);
+
 namespace internal {
 [[noreturn]] void CheckFailed(const char* file, int line, const std::string& message);
 

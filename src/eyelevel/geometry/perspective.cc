@@ -9,6 +9,7 @@
 
 #include "eyelevel/geometry/sphere.h"
 #include "eyelevel/util/error.h"
+#include "eyelevel/util/limits.h"
 
 namespace eyelevel {
 
@@ -21,11 +22,15 @@ void PerspectiveCamera::Check() const {
     throw Error("perspective view: size must be between 1x1 and 16384x16384, got " +
                 std::to_string(width) + "x" + std::to_string(height));
   }
+  CheckImageSize(width, height, "perspective view");
   if (!(pitch_deg >= -90.0 && pitch_deg <= 90.0)) {
     throw Error("perspective view: pitch must be in [-90, 90] degrees, got " +
                 std::to_string(pitch_deg));
   }
-  if (!std::isfinite(yaw_deg)) throw Error("perspective view: yaw must be finite");
+  if (!(yaw_deg >= -360.0 && yaw_deg <= 360.0)) {
+    throw Error("perspective view: yaw must be in [-360, 360] degrees, got " +
+                std::to_string(yaw_deg));
+  }
 }
 
 double PerspectiveCamera::FocalPx() const {

@@ -205,6 +205,8 @@ LabelMap LoadAdaptLabels(const fs::path& labels, int width, int height) {
       throw Error(labels.string() + ": label map is " + SizeText(map.width(), map.height()) +
                   " but the panorama is " + SizeText(width, height));
     }
+    spdlog::warn("{}: label map is {}, resized to the panorama's {}", labels.string(),
+                 SizeText(map.width(), map.height()), SizeText(width, height));
     map = ResizeNearest(map, width, height);
   }
   return map;
@@ -255,7 +257,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     outputs.push_back(PerspectiveOutputPath(options.output, camera));
   }
   for (size_t i = 0; i < outputs.size(); ++i) {
-    CheckOutputPath(outputs[i], {options.input, options.depth});
+    CheckOutputPath(outputs[i], {options.input, options.depth, options.labels});
     for (size_t j = 0; j < i; ++j) {
       if (outputs[i] == outputs[j]) throw Error(outputs[i].string() + ": given as two outputs");
     }

@@ -45,12 +45,13 @@ LdiBuildReport RunLdiBuild(const LdiBuildRunOptions& options) {
   options.Check();
   CheckInputFile(options.input, "input panorama");
   CheckInputFile(options.depth, "depth map");
-  CheckOutputPath(options.output, {options.input, options.depth});
+  CheckOutputPath(options.output, {options.input, options.depth, options.labels},
+                  OutputKind::kFolder);
   if (!options.edges_out.empty()) {
     if (LowerExtension(options.edges_out) != ".png") {
       throw Error(options.edges_out.string() + ": the edge map must be a .png file");
     }
-    CheckOutputPath(options.edges_out, {options.input, options.depth});
+    CheckOutputPath(options.edges_out, {options.input, options.depth, options.labels});
   }
   AdaptInputs inputs = LoadAdaptInputs(options.input, options.depth, options.depth_read);
   inputs.labels =
@@ -169,6 +170,7 @@ LdiRenderReport RunLdiRender(const LdiRenderRunOptions& options) {
   // (shift, outputs) of every render.
   std::vector<std::pair<double, ViewOutputs>> jobs;
   if (options.sweep) {
+    CheckOutputPath(options.sweep_dir, {options.ldi}, OutputKind::kFolder);
     std::error_code ec;
     fs::create_directories(options.sweep_dir, ec);
     if (!fs::is_directory(options.sweep_dir)) {
@@ -195,7 +197,9 @@ LdiRenderReport RunLdiRender(const LdiRenderRunOptions& options) {
   Progress progress("ldi render", static_cast<int64_t>(jobs.size()));
   LdiRenderResult result;  // Every height renders into the same buffers.
   for (const auto& [shift, v] : jobs) {
-    CheckOutputPath(v.output, {});
+    CheckOutputPath(v.output, {options.ldi});
+    if (!v.hole_mask_out.empty()) CheckOutputPath(v.hole_mask_out, {options.ldi});
+    if (!v.depth_out.empty()) CheckOutputPath(v.depth_out, {options.ldi});
     LdiRenderOptions render;
     render.shift_m = shift;
     t0 = std::chrono::steady_clock::now();

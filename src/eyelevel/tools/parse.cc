@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "eyelevel/util/error.h"
+#include "eyelevel/util/limits.h"
 
 namespace eyelevel {
 
@@ -15,6 +16,7 @@ PixelSize ParsePixelSize(const std::string& text, const std::string& option) {
       (x != 'x' && x != 'X') || size.width <= 0 || size.height <= 0) {
     throw Error(option + " '" + text + "': expected WxH, e.g. 2048x1024");
   }
+  CheckImageSize(size.width, size.height, option + " " + text);
   return size;
 }
 

@@ -12,7 +12,7 @@ struct PixelSize {
   int height = 0;
 };
 
-// "2048x1024" -> {2048, 1024}; both sides positive.
+// "2048x1024" -> {2048, 1024}; both sides positive and the area within MaxImagePixels().
 PixelSize ParsePixelSize(const std::string& text, const std::string& option);
 
 // "a,b,c" -> {"a", "b", "c"} (empty parts dropped).

@@ -14,6 +14,7 @@
 
 #include "eyelevel/geometry/sphere.h"
 #include "eyelevel/util/error.h"
+#include "eyelevel/util/limits.h"
 
 namespace eyelevel {
 namespace {
@@ -244,7 +245,14 @@ TEST(PerspectiveTest, ParseRejectsBadText) {
 
 TEST(PerspectiveTest, CheckRejectsOutOfRangeFields) {
   EXPECT_NO_THROW(Camera(0, 0, 90, 1, 1).Check());
-  EXPECT_NO_THROW(Camera(720, -90, 179.9, 16384, 16384).Check());
+  EXPECT_NO_THROW(Camera(360, -90, 179.9, 16384, 8192).Check());
+  // The pixel limit (--max-pixels) applies to views as to files.
+  EXPECT_THROW(Camera(0, 0, 90, 16384, 16384).Check(), Error);
+  SetMaxImagePixels(int64_t{16384} * 16384);
+  EXPECT_NO_THROW(Camera(0, 0, 90, 16384, 16384).Check());
+  SetMaxImagePixels(kDefaultMaxImagePixels);
+  EXPECT_THROW(Camera(720, 0, 90, 100, 100).Check(), Error);  // yaw beyond one turn either way
+  EXPECT_THROW(Camera(1e308, 0, 90, 100, 100).Check(), Error);
   EXPECT_THROW(Camera(0, 0, 180, 100, 100).Check(), Error);
   EXPECT_THROW(Camera(0, 0, 0, 100, 100).Check(), Error);
   EXPECT_THROW(Camera(0, 0, 90, 0, 100).Check(), Error);

@@ -712,7 +712,7 @@ TEST_F(IoTest, LabelsRoundTripExactly) {
   const fs::path path = Path("labels.png");
   LabelMap labels(12, 2, 1);
   for (int x = 0; x < 12; ++x) {
-    labels.at(x, 0) = static_cast<uint8_t>(x <= 10 ? x : 255);
+    labels.at(x, 0) = static_cast<uint8_t>(std::min(x, 10));
     labels.at(x, 1) = static_cast<uint8_t>(10 - std::min(x, 10));
   }
   WriteLabels(path, labels);
@@ -722,6 +722,17 @@ TEST_F(IoTest, LabelsRoundTripExactly) {
   ASSERT_TRUE(read.SameShape(labels));
   EXPECT_EQ(read.values(), labels.values());
   EXPECT_EQ(Entries(), std::set<std::string>{"labels.png"});
+}
+
+TEST_F(IoTest, LabelsOutsideTheClassesAreRefused) {
+  for (const int value : {11, 200, 255}) {
+    LabelMap labels(12, 2, 1, 3);
+    labels.at(7, 1) = static_cast<uint8_t>(value);
+    WriteLabels(Path("labels.png"), labels);
+    EXPECT_THAT(ErrorMessage([&] { ReadLabels(Path("labels.png")); }),
+                AllOf(HasSubstr("labels.png"), HasSubstr("value " + std::to_string(value)),
+                      HasSubstr("pixel 7,1")));
+  }
 }
 
 TEST_F(IoTest, LabelsAcceptGreyRgbButNotColour) {

@@ -278,7 +278,7 @@ TEST_F(FsTest, CheckOutputPathRefusesFifosAndPathsInsideInputFolders) {
   EXPECT_THAT(ErrorMessage([&] {
                 CheckOutputPath(Path("scene.ldi") / "layer0_labels.png", {Path("scene.ldi")});
               }),
-              HasSubstr("same file"));
+              HasSubstr("inside the input folder"));
   EXPECT_THAT(
       ErrorMessage([&] { CheckOutputPath(Path("scene.ldi") / "new.png", {Path("scene.ldi")}); }),
       HasSubstr("inside the input folder"));

@@ -1,9 +1,11 @@
 #include "eyelevel/serve/static_server.h"
 
 #include <arpa/inet.h>
+#include <errno.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdlib.h>
@@ -15,6 +17,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -90,6 +93,81 @@ int StatusOf(const std::string& response) {
   return std::stoi(response.substr(9, 3));
 }
 
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+// A connection to 127.0.0.1:port fed by hand: a slow client, one that stalls, one that never
+// reads. Closed when destroyed.
+class RawConnection {
+ public:
+  // Connects; `receive_buffer_bytes` > 0 shrinks the socket's receive buffer first (so a download
+  // that is never read stalls the server quickly).
+  explicit RawConnection(int port, int receive_buffer_bytes = 0)
+      : fd_(socket(AF_INET, SOCK_STREAM, 0)) {
+    if (fd_ < 0) return;
+    if (receive_buffer_bytes > 0) {
+      setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &receive_buffer_bytes, sizeof(receive_buffer_bytes));
+    }
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(static_cast<uint16_t>(port));
+    inet_pton(AF_INET, "127.0.0.1", &addr.sin_addr);
+    if (connect(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) != 0) {
+      close(fd_);
+      fd_ = -1;
+    }
+  }
+  ~RawConnection() {
+    if (fd_ >= 0) close(fd_);
+  }
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+
+  bool connected() const { return fd_ >= 0; }
+
+  // Sends all of `bytes`; false when the connection is gone.
+  bool Send(const std::string& bytes) {
+    for (size_t sent = 0; sent < bytes.size();) {
+      const ssize_t n = send(fd_, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
+      if (n <= 0) return false;
+      sent += static_cast<size_t>(n);
+    }
+    return true;
+  }
+
+  // Waits up to `timeout` for the server to close the connection, appending what it sends to
+  // `received`; true when it did close (end of stream or reset).
+  bool WaitClosed(milliseconds timeout, std::string* received = nullptr) {
+    const auto deadline = Clock::now() + timeout;
+    for (auto now = Clock::now(); now < deadline; now = Clock::now()) {
+      pollfd pfd{fd_, POLLIN, 0};
+      const auto left = std::chrono::duration_cast<milliseconds>(deadline - now).count();
+      if (poll(&pfd, 1, static_cast<int>(left) + 1) <= 0) continue;
+      char buffer[4096];
+      const ssize_t n = recv(fd_, buffer, sizeof(buffer), MSG_DONTWAIT);
+      if (n > 0 && received != nullptr) received->append(buffer, static_cast<size_t>(n));
+      if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) return true;
+    }
+    return false;
+  }
+
+ private:
+  int fd_;
+};
+
+// `count` connections that each sent the start of a request head and stopped (slowloris).
+std::vector<std::unique_ptr<RawConnection>> OpenSlowClients(int port, int count) {
+  std::vector<std::unique_ptr<RawConnection>> clients;
+  for (int i = 0; i < count; ++i) {
+    auto client = std::make_unique<RawConnection>(port);
+    EXPECT_TRUE(client->connected()) << "slow client " << i;
+    client->Send("GET /scenes/room.glb HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: " +
+                 std::to_string(i) + "\r\n");
+    clients.push_back(std::move(client));
+  }
+  return clients;
+}
+
 std::unique_ptr<httplib::Client> MakeClient(int port, const std::string& host = "127.0.0.1") {
   auto client = std::make_unique<httplib::Client>(host, port);
   client->set_url_encode(false);  // send test targets exactly as written
@@ -126,9 +204,10 @@ class StaticServerTest : public ::testing::Test {
     return options;
   }
 
-  // Starts a server of Options() and returns its port.
-  int StartServer() {
-    server_ = std::make_unique<StaticServer>(Options());
+  // Starts a server of `options` (default: Options()) and returns its port.
+  int StartServer() { return StartServer(Options()); }
+  int StartServer(const ServeOptions& options) {
+    server_ = std::make_unique<StaticServer>(options);
     return server_->Start();
   }
 
@@ -512,6 +591,280 @@ TEST_F(StaticServerTest, RunServeServesUntilSigterm) {
   EXPECT_EQ(rc, 0);
   EXPECT_EQ(status, 200);
   EXPECT_EQ(RawGet(options.port, "/"), "") << "still listening after SIGTERM";
+}
+
+TEST_F(StaticServerTest, MergesOverlappingAndOutOfOrderRanges) {
+  const int port = StartServer();
+  auto client = MakeClient(port);
+  const std::string size = std::to_string(glb_.size());
+  // Out of order and touching: one part.
+  httplib::Result res = client->Get("/scenes/room.glb", {{"Range", "bytes=500-999,0-499"}});
+  ASSERT_TRUE(res) << httplib::to_string(res.error());
+  EXPECT_EQ(res->status, 206);
+  EXPECT_EQ(res->get_header_value("Content-Range"), "bytes 0-999/" + size);
+  EXPECT_TRUE(res->body == glb_.substr(0, 1000));
+  // Overlapping, one of them the last N bytes: one part.
+  res = client->Get("/scenes/room.glb", {{"Range", "bytes=9000-9899,-1500"}});
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 206);
+  EXPECT_EQ(res->get_header_value("Content-Range"), "bytes 8500-9999/" + size);
+  EXPECT_TRUE(res->body == glb_.substr(8500));
+  // Disjoint ranges stay a multipart response of exactly their parts, in file order.
+  res = client->Get("/scenes/room.glb", {{"Range", "bytes=100-109,0-9"}});
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 206);
+  EXPECT_EQ(res->get_header_value("Content-Type").rfind("multipart/byteranges", 0), 0u);
+  const size_t first = res->body.find("Content-Range: bytes 0-9/" + size);
+  const size_t second = res->body.find("Content-Range: bytes 100-109/" + size);
+  ASSERT_NE(first, std::string::npos) << res->body;
+  ASSERT_NE(second, std::string::npos) << res->body;
+  EXPECT_LT(first, second);
+  EXPECT_NE(res->body.find("\r\n\r\n" + glb_.substr(0, 10) + "\r\n", first), std::string::npos);
+  EXPECT_NE(res->body.find("\r\n\r\n" + glb_.substr(100, 10) + "\r\n", second), std::string::npos);
+  EXPECT_EQ(res->get_header_value("Content-Length"), std::to_string(res->body.size()));
+  EXPECT_LT(res->body.size(), 20u + 400u);
+}
+
+TEST_F(StaticServerTest, ManyOverlappingRangesNeverOutgrowTheFile) {
+  const std::string big = GlbBytes(3u << 20);
+  WriteFile(scenes() / "big.glb", big);
+  const int port = StartServer();
+  auto client = MakeClient(port);
+  const std::string whole = "0-" + std::to_string(big.size() - 1);
+  for (const int count : {12, 200}) {
+    std::string ranges = "bytes=" + whole;
+    for (int i = 1; i < count; ++i) ranges += "," + whole;
+    const httplib::Result res = client->Get("/scenes/big.glb", {{"Range", ranges}});
+    ASSERT_TRUE(res) << count << " ranges: " << httplib::to_string(res.error());
+    EXPECT_TRUE(res->status == 200 || res->status == 206) << count << ": " << res->status;
+    EXPECT_LE(res->body.size(), big.size() + 4096) << count << " overlapping whole-file ranges";
+    EXPECT_TRUE(res->body.find(big) != std::string::npos) << count << ": the file's bytes differ";
+  }
+}
+
+TEST_F(StaticServerTest, TooManyRangesGetTheWholeFile) {
+  const int port = StartServer();
+  auto client = MakeClient(port);
+  // 20 disjoint one-byte ranges (over the cap of 16): the Range header is ignored.
+  std::string ranges = "bytes=0-0";
+  for (int i = 1; i < 20; ++i) ranges += "," + std::to_string(2 * i) + "-" + std::to_string(2 * i);
+  httplib::Result res = client->Get("/scenes/room.glb", {{"Range", ranges}});
+  ASSERT_TRUE(res) << httplib::to_string(res.error());
+  EXPECT_EQ(res->status, 200);
+  EXPECT_TRUE(res->body == glb_);
+  // A Range header of thousands of ranges (which httplib's recursive regex parser would run out
+  // of stack on) is ignored too.
+  ranges = "bytes=0-1";
+  for (int i = 1; i < 1900; ++i) ranges += ",0-1";
+  res = client->Get("/scenes/room.glb", {{"Range", ranges}});
+  ASSERT_TRUE(res) << httplib::to_string(res.error());
+  EXPECT_EQ(res->status, 200);
+  EXPECT_TRUE(res->body == glb_);
+}
+
+TEST_F(StaticServerTest, SceneIndexCleansNamesForDisplay) {
+  WriteFile(scenes() / "xss.json",
+            R"({"format": "eyelevel-scene", "name": "<img src=x onerror=alert(1)> & co"})");
+  // ESC, BEL, a line break, a tab, a right-to-left override and a C1 control (NEL).
+  WriteFile(scenes() / "ctrl.json", R"({"format": "eyelevel-scene", "name": )"
+                                    R"("Red\u001b[31m  room\u0007\nsecond\tline\u202e\u0085"})");
+  WriteFile(scenes() / "long.json",
+            R"({"format": "eyelevel-scene", "name": ")" + std::string(5000, 'x') + R"("})");
+  std::string accents;
+  for (int i = 0; i < 200; ++i) accents += "\xc3\xa9";  // 200 x U+00E9
+  WriteFile(scenes() / "accents.json",
+            R"({"format": "eyelevel-scene", "name": ")" + accents + R"("})");
+  WriteFile(scenes() / "blank.json", R"({"format": "eyelevel-scene", "name": " \u0001\t "})");
+  WriteFile(scenes() / "caf\xe9.json", R"({"format": "eyelevel-scene"})");  // Latin-1 file name
+
+  const std::string body = SceneIndexJson(scenes());
+  EXPECT_EQ(body.find_first_of("<>&"), std::string::npos) << body;
+  const nlohmann::json index = nlohmann::json::parse(body);
+  std::map<std::string, std::string> names;
+  for (const auto& scene : index["scenes"]) {
+    names[scene["manifest"].get<std::string>()] = scene["name"].get<std::string>();
+  }
+  EXPECT_EQ(names["/scenes/xss.json"], "<img src=x onerror=alert(1)> & co");
+  EXPECT_EQ(names["/scenes/ctrl.json"], "Red[31m room second line");
+  EXPECT_EQ(names["/scenes/long.json"], std::string(120, 'x'));
+  EXPECT_EQ(names["/scenes/accents.json"], accents.substr(0, 240));
+  EXPECT_EQ(names["/scenes/blank.json"], "blank");
+  EXPECT_EQ(names["/scenes/caf%E9.json"], "caf\xef\xbf\xbd");
+  EXPECT_EQ(names["/scenes/room.json"], "Living room");
+  EXPECT_EQ(names.size(), 7u) << body;
+}
+
+TEST_F(StaticServerTest, AnswersPromptlyWhileAHundredSlowClientsAreConnected) {
+  const int port = StartServer();
+  const auto slow = OpenSlowClients(port, 100);
+  for (int round = 0; round < 3; ++round) {
+    // Every slow client sends one more header line, then a normal client asks.
+    for (const auto& client : slow) client->Send("X-More: " + std::to_string(round) + "\r\n");
+    const auto start = Clock::now();
+    const std::string response = RawGet(port, "/scenes/room.glb");
+    const auto elapsed = Clock::now() - start;
+    EXPECT_EQ(StatusOf(response), 200) << "round " << round;
+    EXPECT_LT(elapsed, milliseconds(1000)) << "round " << round;
+  }
+}
+
+TEST_F(StaticServerTest, DropsAClientThatTricklesItsHeadPastTheHeadTimeout) {
+  ServeOptions options = Options();
+  options.head_timeout_ms = 1000;
+  const int port = StartServer(options);
+  RawConnection client(port);
+  ASSERT_TRUE(client.connected());
+  const auto start = Clock::now();
+  ASSERT_TRUE(client.Send("GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Trickle: "));
+  // One byte every 100 ms: each read waits far less than any per-read timeout.
+  std::string received;
+  bool closed = false;
+  for (int i = 0; i < 40 && !closed; ++i) {
+    client.Send("a");
+    closed = client.WaitClosed(milliseconds(100), &received);
+  }
+  const auto elapsed = Clock::now() - start;
+  ASSERT_TRUE(closed) << "still connected after 4 s of trickling";
+  EXPECT_GE(elapsed, milliseconds(900));
+  EXPECT_LT(elapsed, milliseconds(3000));
+  EXPECT_EQ(StatusOf(received), 408) << received;
+}
+
+TEST_F(StaticServerTest, AtTheConnectionLimitNewClientsTakeTheOldestIdleOnesPlace) {
+  ServeOptions options = Options();
+  options.max_connections = 8;
+  const int port = StartServer(options);
+  const auto idle = OpenSlowClients(port, 20);
+  for (int i = 0; i < 3; ++i) {
+    const auto start = Clock::now();
+    EXPECT_EQ(StatusOf(RawGet(port, "/")), 200) << "request " << i;
+    EXPECT_LT(Clock::now() - start, milliseconds(1000)) << "request " << i;
+  }
+  // The first idle clients made room; the newest ones are still waiting.
+  EXPECT_TRUE(idle.front()->WaitClosed(milliseconds(1000))) << "the oldest idle client stayed";
+  EXPECT_FALSE(idle.back()->WaitClosed(milliseconds(10))) << "the newest idle client was dropped";
+}
+
+TEST_F(StaticServerTest, RefusesOversizedRequestHeads) {
+  const int port = StartServer();
+  // A request line that never ends, then a header that never ends.
+  std::string response =
+      RawExchange("127.0.0.1", port, "GET /" + std::string(40000, 'a') + " HTTP/1.1");
+  EXPECT_EQ(StatusOf(response), 414) << response.substr(0, 200);
+  response = RawExchange("127.0.0.1", port,
+                         "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Big: " + std::string(40000, 'b'));
+  EXPECT_EQ(StatusOf(response), 431) << response.substr(0, 200);
+  // The server still answers.
+  EXPECT_EQ(StatusOf(RawGet(port, "/")), 200);
+}
+
+TEST_F(StaticServerTest, KeepsConnectionsAliveAndAnswersPipelinedRequests) {
+  const int port = StartServer();
+  auto client = MakeClient(port);
+  client->set_keep_alive(true);
+  for (int i = 0; i < 5; ++i) {
+    const httplib::Result res = client->Get(i % 2 ? "/assets/app.js" : "/scenes/room.glb");
+    ASSERT_TRUE(res) << i << ": " << httplib::to_string(res.error());
+    EXPECT_EQ(res->status, 200) << i;
+  }
+  // Two requests in one packet get two responses, in order.
+  const std::string response =
+      RawExchange("127.0.0.1", port,
+                  "GET /assets/app.js HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"
+                  "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+  const size_t js = response.find("console.log('viewer');");
+  const size_t html = response.find(kIndexHtml);
+  ASSERT_NE(js, std::string::npos) << response;
+  ASSERT_NE(html, std::string::npos) << response;
+  EXPECT_LT(js, html);
+  EXPECT_EQ(response.rfind("HTTP/1.1 200", 0), 0u);
+  EXPECT_NE(response.find("HTTP/1.1 200", js), std::string::npos);
+}
+
+TEST_F(StaticServerTest, StopReturnsPromptlyWithSlowClientsAndStalledDownloads) {
+  WriteFile(scenes() / "huge.glb", std::string(32u << 20, 'g'));
+  const int port = StartServer();
+  auto slow = OpenSlowClients(port, 50);
+  // Downloads that are never read: their responses are stuck in the middle.
+  std::vector<std::unique_ptr<RawConnection>> stalled;
+  for (int i = 0; i < 2; ++i) {
+    stalled.push_back(std::make_unique<RawConnection>(port, 4096));
+    EXPECT_TRUE(stalled.back()->Send("GET /scenes/huge.glb HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
+  }
+  std::this_thread::sleep_for(milliseconds(200));
+  EXPECT_EQ(StatusOf(RawGet(port, "/")), 200);
+
+  std::atomic<bool> stopped{false};
+  const auto start = Clock::now();
+  std::thread stopper([&] {
+    server_->Stop();
+    stopped = true;
+  });
+  while (!stopped && Clock::now() - start < milliseconds(2000)) {
+    std::this_thread::sleep_for(milliseconds(10));
+  }
+  const auto elapsed = Clock::now() - start;
+  const bool in_time = stopped;
+  // Let a server that does wait for its clients finish, so the test ends either way.
+  slow.clear();
+  stalled.clear();
+  stopper.join();
+  EXPECT_TRUE(in_time) << "Stop() took over 2 s";
+  EXPECT_LT(elapsed, milliseconds(2000));
+  EXPECT_FALSE(server_->IsRunning());
+  EXPECT_EQ(RawGet(port, "/"), "") << "still listening after Stop()";
+}
+
+TEST_F(StaticServerTest, RunServeStopsWithinTwoSecondsOfSigtermWhileSlowClientsWait) {
+  ServeOptions options = Options();
+  {
+    StaticServer probe(options);
+    options.port = probe.Start();
+  }
+  sigset_t term, previous;
+  sigemptyset(&term);
+  sigaddset(&term, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &term, &previous);
+  std::atomic<bool> returned{false};
+  std::atomic<int> status{-1};
+  Clock::time_point signalled;
+  std::thread helper([&] {
+    const auto deadline = Clock::now() + std::chrono::seconds(10);
+    while (status != 200 && Clock::now() < deadline) {
+      status = StatusOf(RawGet(options.port, "/"));
+      if (status != 200) std::this_thread::sleep_for(milliseconds(20));
+    }
+    auto slow = OpenSlowClients(options.port, 50);
+    std::this_thread::sleep_for(milliseconds(100));
+    signalled = Clock::now();
+    kill(getpid(), SIGTERM);
+    // Keep the slow clients connected until RunServe returns (or 3 s have passed).
+    while (!returned && Clock::now() - signalled < std::chrono::seconds(3)) {
+      std::this_thread::sleep_for(milliseconds(10));
+    }
+  });
+  const int rc = RunServe(options);
+  const auto stopped = Clock::now();
+  returned = true;
+  helper.join();
+  pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+  EXPECT_EQ(rc, 0);
+  EXPECT_EQ(status, 200);
+  EXPECT_LT(stopped - signalled, milliseconds(2000)) << "RunServe took over 2 s after SIGTERM";
+  EXPECT_EQ(RawGet(options.port, "/"), "") << "still listening after SIGTERM";
+}
+
+TEST_F(StaticServerTest, RejectsNonPositiveLimits) {
+  for (const auto& [field, set] : std::vector<std::pair<std::string, void (*)(ServeOptions&)>>{
+           {"head_timeout_ms", [](ServeOptions& o) { o.head_timeout_ms = 0; }},
+           {"io_timeout_ms", [](ServeOptions& o) { o.io_timeout_ms = -1; }},
+           {"max_connections", [](ServeOptions& o) { o.max_connections = 0; }},
+           {"threads", [](ServeOptions& o) { o.threads = -2; }}}) {
+    ServeOptions options = Options();
+    set(options);
+    const std::string message = ErrorMessage([&] { options.Check(); });
+    EXPECT_NE(message.find(field), std::string::npos) << message;
+  }
 }
 
 TEST(ContentTypeForTest, MapsExtensionsCaseInsensitively) {

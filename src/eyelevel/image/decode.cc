@@ -315,7 +315,9 @@ ImageHeader TiffHeader(const fs::path& path, const std::string& what) {
 }
 
 // OpenEXR: magic, version, then attributes (name\0 type\0 int32 size, value) up to an empty name;
-// the size is the first part's "dataWindow" (box2i: xmin ymin xmax ymax).
+// the size is the first part's "dataWindow" (box2i: xmin ymin xmax ymax). Every attribute must fit
+// in the bytes read (the first MiB), so the decoder is never asked to allocate more than the file
+// holds.
 ImageHeader ExrHeader(const fs::path& path, const std::string& what,
                       const std::vector<uint8_t>& b) {
   size_t pos = 8;
@@ -326,6 +328,7 @@ ImageHeader ExrHeader(const fs::path& path, const std::string& what,
     out->assign(reinterpret_cast<const char*>(b.data() + start), pos - start);
     ++pos;
   };
+  std::optional<ImageHeader> header;
   while (true) {
     std::string name, type;
     read_string(&name);
@@ -344,11 +347,12 @@ ImageHeader ExrHeader(const fs::path& path, const std::string& what,
       const int64_t x0 = LittleEndian32(b.data() + pos), y0 = LittleEndian32(b.data() + pos + 4);
       const int64_t x1 = LittleEndian32(b.data() + pos + 8),
                     y1 = LittleEndian32(b.data() + pos + 12);
-      return {ImageFormat::kExr, x1 - x0 + 1, y1 - y0 + 1};
+      header = ImageHeader{ImageFormat::kExr, x1 - x0 + 1, y1 - y0 + 1};
     }
     pos += static_cast<size_t>(size);
   }
-  BadHeader(path, what, ImageFormat::kExr, "no dataWindow");
+  if (!header) BadHeader(path, what, ImageFormat::kExr, "no dataWindow");
+  return *header;
 }
 
 // Radiance HDR: "#?..." lines up to an empty one, then the resolution "-Y H +X W" (or another

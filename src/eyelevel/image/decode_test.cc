@@ -199,5 +199,29 @@ TEST_F(DecodeTest, CutHeadersAreRefused) {
   }
 }
 
+TEST_F(DecodeTest, ExrAttributeLargerThanTheFileIsRefusedFromTheHeader) {
+  // Found by the fuzzer: a valid dataWindow, then an attribute claiming 2 GB, which OpenEXR tried
+  // to allocate.
+  std::vector<uint8_t> bytes = {0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0};
+  const auto append = [&](const std::string& text) {
+    bytes.insert(bytes.end(), text.begin(), text.end());
+    bytes.push_back(0);
+  };
+  const auto append32 = [&](uint32_t v) {
+    for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<uint8_t>(v >> (8 * i)));
+  };
+  append("dataWindow");
+  append("box2i");
+  append32(16);
+  for (const uint32_t v : {0u, 0u, 31u, 15u}) append32(v);
+  append("big");
+  append("opaque");
+  append32(0x7ff00000u);
+  bytes.resize(bytes.size() + 16, 0);
+  WriteAll(Path("big.exr"), bytes);
+  EXPECT_THAT(ErrorMessage([&] { ReadImageHeader(Path("big.exr"), "test image"); }),
+              AllOf(HasSubstr("big.exr"), HasSubstr("attribute 'big' is cut short")));
+}
+
 }  // namespace
 }  // namespace eyelevel

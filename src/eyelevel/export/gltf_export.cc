@@ -247,6 +247,8 @@ GltfExportReport ExportLdiGltf(const Ldi& ldi, const LdiMetadata& metadata,
 
 GltfExportReport ExportLdiFolderGltf(const fs::path& ldi_dir, const GltfExportOptions& options) {
   options.Check();
+  CheckOutputPath(options.output, {ldi_dir});
+  CheckOutputPath(SceneManifestPath(options.output), {ldi_dir});
   LdiMetadata metadata;
   const Ldi ldi = LoadLdi(ldi_dir, &metadata);
   GltfExportOptions o = options;

@@ -225,6 +225,14 @@ struct JpegHandle {
   }
 };
 
+// Points `h`'s error manager at `error` with the handlers above (nothing printed, no exit).
+void InstallJpegHandlers(JpegHandle& h, JpegError& error) {
+  h.cinfo.err = jpeg_std_error(&error.mgr);
+  error.mgr.error_exit = JpegOnError;
+  error.mgr.emit_message = JpegOnMessage;
+  error.mgr.output_message = JpegOnOutput;
+}
+
 bool JpegReadInfo(JpegHandle& h, JpegError& error, const std::vector<uint8_t>& bytes) {
   if (setjmp(error.jump)) return false;
   jpeg_create_decompress(&h.cinfo);
@@ -258,10 +266,7 @@ cv::Mat DecodeJpeg(const fs::path& path, const std::string& what,
                    const std::vector<uint8_t>& bytes) {
   JpegError error;
   JpegHandle h;
-  h.cinfo.err = jpeg_std_error(&error.mgr);
-  error.mgr.error_exit = JpegOnError;
-  error.mgr.emit_message = JpegOnMessage;
-  error.mgr.output_message = JpegOnOutput;
+  InstallJpegHandlers(h, error);
   const std::string prefix = path.string() + ": cannot read " + what;
   if (!JpegReadInfo(h, error, bytes)) {
     throw Error(prefix + " (corrupt JPEG: " + error.message + ")");
@@ -394,10 +399,7 @@ ImageHeader HeaderOf(const fs::path& path, const std::string& what, ImageFormat 
     case ImageFormat::kJpeg: {
       JpegError error;
       JpegHandle h;
-      h.cinfo.err = jpeg_std_error(&error.mgr);
-      error.mgr.error_exit = JpegOnError;
-      error.mgr.emit_message = JpegOnMessage;
-      error.mgr.output_message = JpegOnOutput;
+      InstallJpegHandlers(h, error);
       if (!JpegReadInfo(h, error, b)) BadHeader(path, what, format, error.message);
       return {format, h.cinfo.image_width, h.cinfo.image_height};
     }
@@ -428,15 +430,6 @@ ImageFormat SniffOrThrow(const fs::path& path, const std::string& what,
                                              "HDR file)")));
   }
   return *format;
-}
-
-// Collapses a message that may span lines into one trimmed line.
-std::string OneLine(const std::string& text) {
-  std::string line;
-  for (const char c : text) line += (c == '\n' || c == '\r') ? ' ' : c;
-  const size_t first = line.find_first_not_of(' ');
-  if (first == std::string::npos) return "";
-  return line.substr(first, line.find_last_not_of(' ') - first + 1);
 }
 
 // cv::imread with what OpenCV 4.6 prints on std::cerr about a failing decoder ("imread_(...):

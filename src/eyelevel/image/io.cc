@@ -27,15 +27,6 @@ namespace {
 
 constexpr int64_t kRowGrain = 16;  // Rows per ParallelFor chunk in the pixel loops.
 
-// Collapses an OpenCV message (which may span lines) into one trimmed line.
-std::string OneLine(const std::string& text) {
-  std::string line;
-  for (char c : text) line += (c == '\n' || c == '\r') ? ' ' : c;
-  const size_t first = line.find_first_not_of(' ');
-  if (first == std::string::npos) return "";
-  return line.substr(first, line.find_last_not_of(' ') - first + 1);
-}
-
 // Human-readable name of an OpenCV element type, for error messages.
 std::string ElementTypeName(int depth) {
   switch (depth) {

@@ -143,6 +143,21 @@ void CheckReplaceableLdi(const fs::path& folder) {
 
 }  // namespace
 
+void CheckLdiOutput(const fs::path& path) {
+  if (path.empty()) throw Error("LDI output path is empty");
+  const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(parent, ec)) {
+    throw Error(path.string() + ": output folder " + parent.string() + " does not exist");
+  }
+  const fs::file_status status = fs::symlink_status(path, ec);
+  if (!fs::exists(status)) return;
+  if (fs::is_symlink(status) || !fs::is_directory(status)) {
+    throw Error("refusing to replace " + path.string() + ": it is not a folder");
+  }
+  CheckReplaceableLdi(path);
+}
+
 void SaveLdi(const fs::path& path, const Ldi& ldi, const LdiMetadata& metadata) {
   const int w = ldi.width(), h = ldi.height(), layers = ldi.num_layers();
   if (path.empty()) throw Error("LDI output path is empty");
@@ -271,6 +286,19 @@ Ldi LoadLdi(const fs::path& path, LdiMetadata* metadata) {
   if (metadata) *metadata = read;
   Ldi ldi(w, h, encoding == "srgb" ? ColorEncoding::kSrgb : ColorEncoding::kLinear);
   const int num_layers = static_cast<int>(layers.size());
+  {
+    std::vector<fs::path> files;
+    for (int k = 0; k < num_layers; ++k) {
+      for (const char* key : kLayerKeys) {
+        const fs::path file = LayerPath(path, manifest_path, layers[k], k, key);
+        if (std::find(files.begin(), files.end(), file) != files.end()) {
+          throw Error(where + "layer " + std::to_string(k) + " names " + file.filename().string() +
+                      ", which another layer file already is");
+        }
+        files.push_back(file);
+      }
+    }
+  }
   std::vector<cv::Mat> links(num_layers);
   // Sample index of each (layer, pixel), -1 when absent.
   std::vector<std::vector<int32_t>> index(num_layers);
@@ -335,6 +363,12 @@ Ldi LoadLdi(const fs::path& path, LdiMetadata* metadata) {
         }
       }
     }
+  }
+  if (manifest.contains("num_samples") &&
+      (!manifest["num_samples"].is_number_integer() ||
+       manifest["num_samples"].get<int64_t>() != static_cast<int64_t>(ldi.num_samples()))) {
+    throw Error(where + "\"num_samples\" is " + manifest["num_samples"].dump() +
+                " but the layers hold " + std::to_string(ldi.num_samples()));
   }
   try {
     ldi.Validate();

@@ -32,6 +32,10 @@ struct LdiMetadata {
 // replace anything else). Throws Error on I/O failure, leaving no partial output.
 void SaveLdi(const std::filesystem::path& path, const Ldi& ldi, const LdiMetadata& metadata);
 
+// Throws Error, before any work, when SaveLdi(path, ...) would fail for want of a parent folder or
+// refuse to replace what is at `path` (not an LDI, or holding files that are not the LDI's).
+void CheckLdiOutput(const std::filesystem::path& path);
+
 // Reads an LDI folder written by SaveLdi; throws Error naming the file and the problem (missing
 // files, unknown format version, sizes that disagree, broken links).
 Ldi LoadLdi(const std::filesystem::path& path, LdiMetadata* metadata = nullptr);

@@ -195,6 +195,16 @@ TEST(LdiIoTest, ManifestNumbersAreChecked) {
   }
 }
 
+TEST(LdiIoTest, LayersMayNotShareFilesAndTheSampleCountMustAgree) {
+  TempDir dir;
+  const fs::path ldi = dir / "a.ldi";
+  SaveWithManifest(ldi, [](nlohmann::json& m) { m["layers"].push_back(m["layers"][0]); });
+  EXPECT_THAT(ErrorMessage([&] { LoadLdi(ldi); }), HasSubstr("another layer file already is"));
+  SaveWithManifest(ldi, [](nlohmann::json& m) { m["num_samples"] = 7; });
+  EXPECT_THAT(ErrorMessage([&] { LoadLdi(ldi); }),
+              AllOf(HasSubstr("\"num_samples\" is 7"), HasSubstr("hold 32")));
+}
+
 TEST(LdiIoTest, LayerFilesMustBeRegularValidFiles) {
   TempDir dir;
   const fs::path ldi = dir / "a.ldi";

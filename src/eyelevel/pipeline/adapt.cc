@@ -42,9 +42,7 @@ AdaptMethod ParseAdaptMethod(const std::string& name) {
 void AdaptOptions::Check() const {
   if (input.empty()) throw Error("no input panorama given");
   if (output.empty()) throw Error("no output path given (-o)");
-  if (capture_height_m && !(std::isfinite(*capture_height_m) && *capture_height_m > 0.0)) {
-    throw Error("--capture-height-m must be a positive number of metres");
-  }
+  if (capture_height_m) CheckHeight(*capture_height_m, "--capture-height-m");
   if (!estimated_depth_out.empty() && !depth.empty()) {
     throw Error("--estimated-depth-out needs depth estimation (no --depth)");
   }
@@ -59,7 +57,7 @@ void AdaptOptions::Check() const {
   if (!labels_out.empty() && LowerExtension(labels_out) != ".png") {
     throw Error(labels_out.string() + ": labels output must be a .png file");
   }
-  if (!std::isfinite(shift_m)) throw Error("the eye shift must be a finite number of metres");
+  CheckEyeShift(shift_m);
   if ((width == 0) != (height == 0) || width < 0 || height < 0) {
     throw Error("--size must be WxH with both sides positive");
   }
@@ -93,21 +91,39 @@ void AdaptOptions::Check() const {
   ldi.Check();
 }
 
+void CheckEyeShift(double shift_m) {
+  if (!(std::abs(shift_m) <= kMaxEyeShiftM)) {
+    throw Error(
+        fmt::format("the eye shift must be a finite number of metres within +-{:g}, got {:g}",
+                    kMaxEyeShiftM, shift_m));
+  }
+}
+
+void CheckHeight(double height_m, const std::string& option) {
+  if (!(height_m > 0.0 && height_m <= kMaxHeightM)) {
+    throw Error(fmt::format("{} must be a positive height in metres, at most {:g}, got {:g}",
+                            option, kMaxHeightM, height_m));
+  }
+}
+
 double ResolveShift(std::optional<double> shift_m, std::optional<double> capture_height_m,
                     std::optional<double> eye_height_m) {
   // --capture-height-m may come with --shift-m: it then only scales estimated depth.
   if (shift_m && eye_height_m) {
     throw Error("give either --shift-m or --capture-height-m with --eye-height-m, not both");
   }
-  if (shift_m) return *shift_m;
+  if (capture_height_m) CheckHeight(*capture_height_m, "--capture-height-m");
+  if (eye_height_m) CheckHeight(*eye_height_m, "--eye-height-m");
+  if (shift_m) {
+    CheckEyeShift(*shift_m);
+    return *shift_m;
+  }
   if (!capture_height_m || !eye_height_m) {
     throw Error(
         "the eye shift is missing: pass --shift-m DY, or both --capture-height-m H and "
         "--eye-height-m E");
   }
-  if (!(*capture_height_m > 0.0) || !(*eye_height_m > 0.0)) {
-    throw Error("--capture-height-m and --eye-height-m must be positive heights in metres");
-  }
+  CheckEyeShift(*eye_height_m - *capture_height_m);
   return *eye_height_m - *capture_height_m;
 }
 
@@ -261,6 +277,11 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     for (size_t j = 0; j < i; ++j) {
       if (outputs[i] == outputs[j]) throw Error(outputs[i].string() + ": given as two outputs");
     }
+  }
+  if (!options.ldi_out.empty()) {
+    CheckOutputPath(options.ldi_out, {options.input, options.depth, options.labels},
+                    OutputKind::kFolder);
+    CheckLdiOutput(options.ldi_out);
   }
 
   AdaptReport report;

@@ -75,9 +75,21 @@ struct AdaptReport {
 // atomically. Warnings (depth resampled, shift beyond the nearest surface) go to the log.
 AdaptReport RunAdapt(const AdaptOptions& options);
 
+// Largest eye shift |dy| any method accepts, metres: the LDI builder's limit (builder.h).
+inline constexpr double kMaxEyeShiftM = 5.0;
+// Largest capture or eye height accepted, metres.
+inline constexpr double kMaxHeightM = 100.0;
+
+// Throws Error unless `shift_m` is finite and within +-kMaxEyeShiftM.
+void CheckEyeShift(double shift_m);
+
+// Throws Error naming `option` unless `height_m` is finite, positive and at most kMaxHeightM.
+void CheckHeight(double height_m, const std::string& option);
+
 // The shift dy from either an explicit shift or capture and eye heights (dy = E - H); a capture
 // height may accompany an explicit shift (it then only scales estimated depth). Throws Error
-// unless exactly one of the two forms is given, or when heights are not positive.
+// unless exactly one of the two forms is given, when a height fails CheckHeight or the shift
+// CheckEyeShift.
 double ResolveShift(std::optional<double> shift_m, std::optional<double> capture_height_m,
                     std::optional<double> eye_height_m);
 

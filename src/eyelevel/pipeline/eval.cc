@@ -74,6 +74,12 @@ void EvalOptions::Check() const {
     throw Error("--floor-scale and --depth-weights need --depth estimated");
   }
   if (max_scenes < 0) throw Error("--max-scenes must be >= 0");
+  for (const double s : shifts_m) {
+    if (!std::isfinite(s)) throw Error("--shift-m: shifts must be finite numbers of metres");
+  }
+  if (!(std::isfinite(flip.pixels_per_degree) && flip.pixels_per_degree > 0.0)) {
+    throw Error("--ppd must be a positive number of pixels per degree");
+  }
 }
 
 std::string FormatEvalMarkdown(const EvalResult& result, const EvalOptions& options) {
@@ -184,11 +190,6 @@ EvalResult RunEval(const EvalOptions& options) {
       if (!any) break;
     }
     scenes = std::move(chosen);
-  }
-  std::error_code ec;
-  fs::create_directories(options.output, ec);
-  if (!fs::is_directory(options.output)) {
-    throw Error(options.output.string() + ": cannot create the report folder");
   }
   std::vector<ViewSynthesisMethod> methods;
   for (const std::string& m : options.methods) methods.push_back(FindMethod(m));
@@ -338,6 +339,13 @@ EvalResult RunEval(const EvalOptions& options) {
   const std::string md = FormatEvalMarkdown(result, options);
   for (const auto& [name, text] : {std::pair{std::string("report.json"), json.dump(2) + "\n"},
                                    std::pair{std::string("report.md"), md}}) {
+    if (!fs::is_directory(options.output)) {
+      std::error_code ec;
+      fs::create_directories(options.output, ec);
+      if (!fs::is_directory(options.output)) {
+        throw Error(options.output.string() + ": cannot create the report folder");
+      }
+    }
     WriteAtomically(options.output / name, [&](const fs::path& tmp) {
       std::ofstream out(tmp, std::ios::binary);
       out << text;

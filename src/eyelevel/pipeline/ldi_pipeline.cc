@@ -34,9 +34,7 @@ void LdiBuildRunOptions::Check() const {
   if (input.empty()) throw Error("no input panorama given");
   if (depth.empty()) throw Error("no depth map given (--depth)");
   if (output.empty()) throw Error("no output LDI folder given (-o)");
-  if (capture_height_m && !(*capture_height_m > 0.0)) {
-    throw Error("--capture-height-m must be a positive height in metres");
-  }
+  if (capture_height_m) CheckHeight(*capture_height_m, "--capture-height-m");
   build.Check();
 }
 
@@ -47,6 +45,7 @@ LdiBuildReport RunLdiBuild(const LdiBuildRunOptions& options) {
   CheckInputFile(options.depth, "depth map");
   CheckOutputPath(options.output, {options.input, options.depth, options.labels},
                   OutputKind::kFolder);
+  CheckLdiOutput(options.output);
   if (!options.edges_out.empty()) {
     if (LowerExtension(options.edges_out) != ".png") {
       throw Error(options.edges_out.string() + ": the edge map must be a .png file");
@@ -144,9 +143,9 @@ void LdiRenderRunOptions::Check() const {
   } else if (views.output.empty()) {
     throw Error("no output panorama given (-o)");
   }
-  if (capture_height_m && !(*capture_height_m > 0.0)) {
-    throw Error("--capture-height-m must be a positive height in metres");
-  }
+  if (capture_height_m) CheckHeight(*capture_height_m, "--capture-height-m");
+  if (eye_height_m) CheckHeight(*eye_height_m, "--eye-height-m");
+  if (shift_m) CheckEyeShift(*shift_m);
   if ((views.width == 0) != (views.height == 0) || views.width != 2 * views.height) {
     if (views.width != 0) throw Error("--size must be WxH and 2:1");
   }
@@ -171,6 +170,7 @@ LdiRenderReport RunLdiRender(const LdiRenderRunOptions& options) {
   std::vector<std::pair<double, ViewOutputs>> jobs;
   if (options.sweep) {
     CheckOutputPath(options.sweep_dir, {options.ldi}, OutputKind::kFolder);
+    for (const double eye : options.sweep->Heights()) CheckEyeShift(eye - *capture);
     std::error_code ec;
     fs::create_directories(options.sweep_dir, ec);
     if (!fs::is_directory(options.sweep_dir)) {
@@ -183,6 +183,7 @@ LdiRenderReport RunLdiRender(const LdiRenderRunOptions& options) {
     }
   } else {
     const double shift = options.shift_m ? *options.shift_m : *options.eye_height_m - *capture;
+    CheckEyeShift(shift);
     jobs.emplace_back(shift, options.views);
   }
   for (const auto& [shift, v] : jobs) {

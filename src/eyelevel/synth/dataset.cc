@@ -69,7 +69,7 @@ std::string ViewFolderName(double shift_m) {
 
 void SynthOptions::Check() const {
   if (families.empty()) throw Error("no scene family given");
-  if (count < 1) throw Error("--count must be at least 1");
+  if (count < 1 || count > 100000) throw Error("--count must be in 1..100000");
   if (width != 2 * height || width < 16) throw Error("--size must be 2:1, e.g. 1024x512");
   if (!(min_capture_height_m > 0.5) || !(max_capture_height_m >= min_capture_height_m) ||
       max_capture_height_m > 2.5) {
@@ -81,6 +81,12 @@ void SynthOptions::Check() const {
     }
   }
   if (output.empty()) throw Error("no output folder given (-o)");
+  TraceOptions trace;
+  trace.width = width;
+  trace.height = height;
+  trace.aa_samples = aa_samples;
+  trace.ao_rays = ao_rays;
+  trace.Check();  // --aa and --ao-rays, before any folder is made
 }
 
 SynthOptions BenchPreset(int count_per_family) {

@@ -71,9 +71,11 @@ TEST_F(CliHardeningTest, LdiBuildNeverDeletesAFolderThatIsNotAnLdi) {
   ExpectOneLine(r, 1, "refusing to replace");
   EXPECT_EQ(ReadText(app / "index.html"), "<html>mine</html>");
   EXPECT_EQ(ReadText(app / "manifest.json"), R"({"name": "web app"})");
+  // adapt refuses before any work (no log line before the error) and writes nothing.
   const RunResult adapt =
       RunEyelevel(Adapt("--shift-m 0.1 -o " + Path("o.png") + " --ldi-out " + app.string()));
-  EXPECT_EQ(adapt.exit_code, 1) << adapt.output;
+  ExpectOneLine(adapt, 1, "refusing to replace");
+  EXPECT_FALSE(fs::exists(Path("o.png")));
   EXPECT_EQ(ReadText(app / "index.html"), "<html>mine</html>");
 }
 
@@ -98,12 +100,7 @@ TEST_F(CliHardeningTest, LdiRenderNeverWritesIntoItsOwnLdi) {
 
 TEST_F(CliHardeningTest, SigtermDuringLdiBuildKeepsTheOldLdiAndLeavesNoTemporary) {
   // A bigger panorama, so the build runs long enough to be interrupted while it writes.
-  const AnalyticRoom room;
-  ImageF rgb;
-  DepthMap depth;
-  room.Render(Eigen::Vector3d(0.3, 1.4, 0.4), 1024, 512, &rgb, &depth, nullptr);
-  WriteColor(Path("big.png"), {rgb, ColorEncoding::kSrgb});
-  WriteDepth(Path("big_depth.exr"), depth);
+  WriteRoom("big.png", "big_depth.exr", 1024, 512);
   BuildLdi();
   const int old_samples = static_cast<int>(LoadLdi(dir_ / "s.ldi").num_samples());
   std::vector<std::string> args = {
@@ -162,6 +159,58 @@ TEST_F(CliHardeningTest, AbsurdAnglesAndSizesAreOneLineErrors) {
       RunEyelevel("--max-pixels 100 compare " + Path("pano.png") + " " + Path("pano.png")), 1,
       "larger than the limit of 100 pixels");
   EXPECT_TRUE(fs::exists(Path("syn")) == false);
+}
+
+TEST_F(CliHardeningTest, ShiftsAndHeightsAreCheckedBeforeAnyWarning) {
+  BuildLdi();
+  for (const std::string shift : {"inf", "-inf", "nan", "1e308", "-1e308", "100", "5.01"}) {
+    ExpectOneLine(RunEyelevel(Adapt("--shift-m " + shift + " -o " + Path("o.png"))), 1,
+                  "eye shift");
+    ExpectOneLine(
+        RunEyelevel("ldi render " + Path("s.ldi") + " --shift-m " + shift + " -o " + Path("o.png")),
+        1, "eye shift");
+  }
+  for (const std::string height : {"inf", "0", "-1", "1e308"}) {
+    ExpectOneLine(RunEyelevel(Adapt("--capture-height-m " + height + " --eye-height-m 1.6 -o " +
+                                    Path("o.png"))),
+                  1, "--capture-height-m");
+    ExpectOneLine(RunEyelevel("ldi build " + Path("pano.png") + " --depth " + Path("depth.exr") +
+                              " --capture-height-m " + height + " -o " + Path("h.ldi")),
+                  1, "--capture-height-m");
+  }
+  ExpectOneLine(
+      RunEyelevel("ldi render " + Path("s.ldi") + " --sweep 1.4:7.0:0.5 -o " + Path("views")), 1,
+      "eye shift");
+  EXPECT_FALSE(fs::exists(Path("o.png")));
+  EXPECT_FALSE(fs::exists(Path("h.ldi")));
+  EXPECT_FALSE(fs::exists(Path("views")));
+}
+
+TEST_F(CliHardeningTest, LdiBuildAndExportNeverWriteOverTheirInputs) {
+  BuildLdi();
+  const std::string labels_before = ReadText(dir_ / "s.ldi" / "layer0_labels.png");
+  ExpectOneLine(RunEyelevel("ldi build " + Path("s.ldi/layer0_labels.png") + " --depth " +
+                            Path("s.ldi/layer0_depth.exr") + " -o " + Path("s.ldi")),
+                1, "holds the input");
+  EXPECT_EQ(ReadText(dir_ / "s.ldi" / "layer0_labels.png"), labels_before);
+  ExpectOneLine(RunEyelevel("export " + Path("s.ldi") + " -o " + Path("s.ldi/x.glb")), 1,
+                "inside the input folder");
+  EXPECT_FALSE(fs::exists(dir_ / "s.ldi" / "x.glb"));
+}
+
+TEST_F(CliHardeningTest, FailedSynthAndEvalLeaveNoFolder) {
+  for (const std::string bad : {"--aa 5", "--aa 0", "--ao-rays -1", "--count 10000000"}) {
+    const RunResult r = RunEyelevel("synth --size 16x8 " + bad + " -o " + Path("data"));
+    EXPECT_EQ(r.exit_code, 1) << bad << ": " << r.output;
+    EXPECT_FALSE(fs::exists(Path("data"))) << bad;
+  }
+  ASSERT_EQ(RunEyelevel("synth --count 1 --size 32x16 -o " + Path("data")).exit_code, 0);
+  for (const std::string bad : {"--ppd 0", "--ppd nan", "--shift-m nan", "--shift-m 0.33"}) {
+    const RunResult r = RunEyelevel("eval " + Path("data") + " --methods identity " + bad + " -o " +
+                                    Path("report"));
+    EXPECT_EQ(r.exit_code, 1) << bad << ": " << r.output;
+    EXPECT_FALSE(fs::exists(Path("report"))) << bad;
+  }
 }
 
 TEST_F(CliHardeningTest, HugeHeaderIsRefusedBeforeDecoding) {

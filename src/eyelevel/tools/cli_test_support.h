@@ -46,13 +46,17 @@ inline int CountLines(const std::string& text) {
 
 class CliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
+  void SetUp() override { WriteRoom("pano.png", "depth.exr", 128, 64); }
+
+  // Writes the analytic room seen from 1.4 m as a colour panorama and its depth.
+  void WriteRoom(const std::string& color, const std::string& depth_name, int width,
+                 int height) const {
     const AnalyticRoom room;
     ImageF rgb;
     DepthMap depth;
-    room.Render(Eigen::Vector3d(0.3, 1.4, 0.4), 128, 64, &rgb, &depth, nullptr);
-    WriteColor(Path("pano.png"), {rgb, ColorEncoding::kSrgb});
-    WriteDepth(Path("depth.exr"), depth);
+    room.Render(Eigen::Vector3d(0.3, 1.4, 0.4), width, height, &rgb, &depth, nullptr);
+    WriteColor(Path(color), {rgb, ColorEncoding::kSrgb});
+    WriteDepth(Path(depth_name), depth);
   }
 
   std::string Path(const std::string& name) const { return (dir_ / name).string(); }

@@ -15,6 +15,14 @@ void CheckFailed(const char* file, int line, const std::string& message) {
 
 namespace eyelevel {
 
+std::string OneLine(const std::string& text) {
+  std::string line;
+  for (const char c : text) line += (c == '\n' || c == '\r') ? ' ' : c;
+  const size_t first = line.find_first_not_of(' ');
+  if (first == std::string::npos) return "";
+  return line.substr(first, line.find_last_not_of(' ') - first + 1);
+}
+
 std::string ByteSizeText(double bytes) {
   const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB"};
   int u = 0;

@@ -22,6 +22,9 @@ class OutOfMemoryError : public Error {
   using Error::Error;
 };
 
+// `text` (a library's message, which may span lines) as one trimmed line.
+std::string OneLine(const std::string& text);
+
 // "12.3 MiB" / "55.9 GiB": a byte count for messages.
 std::string ByteSizeText(double bytes);
 

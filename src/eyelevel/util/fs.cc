@@ -291,6 +291,9 @@ void CheckOutputPath(const fs::path& output, const std::vector<fs::path>& inputs
     if (fs::is_directory(input, ec) && IsInside(output, input)) {
       throw Error(output.string() + ": output path is inside the input folder " + input.string());
     }
+    if (kind == OutputKind::kFolder && IsInside(input, output)) {
+      throw Error(output.string() + ": output folder holds the input " + input.string());
+    }
   }
   std::error_code ec;
   const fs::file_status status = fs::status(output, ec);

@@ -53,7 +53,8 @@ enum class OutputKind { kFile, kFolder };
 
 // Throws Error if the folder of an output file does not exist (an output folder's parent is left
 // to its writer, which may create it); if `output` is the same file as any of
-// `inputs` or lies inside an input folder (outputs never overwrite inputs); or if `output` exists
+// `inputs` or lies inside an input folder, or an output folder holds an input (outputs never
+// overwrite inputs); or if `output` exists
 // and is not what `kind` says (a FIFO, device or folder given as an output file; a file given as
 // an output folder).
 void CheckOutputPath(const std::filesystem::path& output,

@@ -12,6 +12,7 @@ endif()
 option(EYELEVEL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(EYELEVEL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(EYELEVEL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(EYELEVEL_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; ASan + UBSan everywhere)" OFF)
 
 # One interface target carries the warning flags (and sanitizers); every project target links it.
 add_library(eyelevel_warnings INTERFACE)
@@ -20,6 +21,16 @@ target_compile_options(eyelevel_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
                        -Wformat=2 -Werror)
 if(EYELEVEL_SANITIZE)
   target_compile_options(eyelevel_warnings INTERFACE -fsanitize=address,undefined
+                         -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(eyelevel_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+# Fuzzing (fuzz/, `make fuzz`): every library gets libFuzzer's coverage instrumentation and
+# ASan + UBSan; the fuzz targets add libFuzzer's main (-fsanitize=fuzzer) at their link.
+if(EYELEVEL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "EYELEVEL_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  target_compile_options(eyelevel_warnings INTERFACE -fsanitize=fuzzer-no-link,address,undefined
                          -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   target_link_options(eyelevel_warnings INTERFACE -fsanitize=address,undefined)
 endif()
@@ -53,4 +64,7 @@ endforeach()
 add_subdirectory(examples)
 if(EYELEVEL_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(EYELEVEL_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -8,7 +8,8 @@ EYELEVEL := $(BUILD)/src/eyelevel/tools/eyelevel
 EXAMPLE := examples/room
 DEMO_OUT := out/demo
 
-.PHONY: setup configure build viewer demo test test-web sanitize bench format example bench-eval clean
+.PHONY: setup configure build viewer demo test test-web sanitize fuzz bench format example bench-eval \
+        clean
 
 setup:
 	bash scripts/setup-deps.sh
@@ -70,6 +71,17 @@ sanitize: setup
 	cmake --build $(BUILD)-sanitize -j$(JOBS)
 	cd $(BUILD)-sanitize && ctest --output-on-failure -j$(JOBS)
 
+# libFuzzer targets (fuzz/, see fuzz/README.md): built with clang, ASan + UBSan, in their own build
+# folder (only the fuzz targets and the libraries they read with), then each run for FUZZ_SECONDS
+# seconds from its committed seeds; fails on any crash, leak, hang or sanitizer report.
+FUZZ_BUILD ?= $(BUILD)-fuzz
+FUZZ_SECONDS ?= 20
+fuzz: setup
+	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DEYELEVEL_FUZZ=ON -DEYELEVEL_BUILD_TESTS=OFF -DEYELEVEL_BUILD_BENCHMARKS=OFF
+	cmake --build $(FUZZ_BUILD) -j$(JOBS) --target eyelevel_fuzzers
+	bash fuzz/run.sh $(FUZZ_BUILD) $(FUZZ_SECONDS)
+
 bench: build
 	$(BUILD)/bench/eyelevel_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
@@ -89,4 +101,4 @@ example: build
 	$(BUILD)/examples/make_room_example $(EXAMPLE)
 
 clean:
-	rm -rf $(BUILD) $(BUILD)-sanitize out
+	rm -rf $(BUILD) $(BUILD)-sanitize $(FUZZ_BUILD) out

@@ -10,6 +10,8 @@ packages=(
   cmake
   pkg-config
   clang-format
+  clang               # clang++ 14: the fuzz targets (make fuzz, fuzz/)
+  libclang-rt-14-dev  # libFuzzer + sanitizer runtimes of clang (a Recommends, so not pulled in)
   libopencv-dev       # image I/O (PNG/JPEG/WebP/TIFF/EXR/HDR), imgproc, photo
   libeigen3-dev
   libembree-dev       # ray tracing for the synthetic ground truth (synth/)

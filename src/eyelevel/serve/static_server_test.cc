@@ -180,6 +180,25 @@ std::unique_ptr<httplib::Client> MakeClient(int port, const std::string& host = 
 //   T/secret, T/x, T/scenes2/secret     secrets (scenes2 shares the scenes folder's name prefix)
 //   T/scenes/room.glb, room.json        a scene
 //   T/viewer/index.html, assets/app.js  the viewer
+// Blocks SIGTERM on this thread, and so in the threads it starts (they inherit the mask), for its
+// lifetime: RunServe's sigtimedwait then takes the signal instead of its default action ending the
+// test program.
+class BlockSigterm {
+ public:
+  BlockSigterm() {
+    sigset_t term;
+    sigemptyset(&term);
+    sigaddset(&term, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &term, &previous_);
+  }
+  ~BlockSigterm() { pthread_sigmask(SIG_SETMASK, &previous_, nullptr); }
+  BlockSigterm(const BlockSigterm&) = delete;
+  BlockSigterm& operator=(const BlockSigterm&) = delete;
+
+ private:
+  sigset_t previous_;
+};
+
 class StaticServerTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -201,6 +220,15 @@ class StaticServerTest : public ::testing::Test {
     options.scenes_dir = scenes();
     options.viewer_dir = viewer();
     options.port = 0;
+    return options;
+  }
+
+  // Options() on a port that is free now (a probe server took it and gave it back), for RunServe,
+  // which blocks and does not report the port it bound.
+  ServeOptions OptionsOnAFreePort() const {
+    ServeOptions options = Options();
+    StaticServer probe(options);
+    options.port = probe.Start();
     return options;
   }
 
@@ -564,18 +592,9 @@ TEST_F(StaticServerTest, StopIsIdempotent) {
 }
 
 TEST_F(StaticServerTest, RunServeServesUntilSigterm) {
-  // Find a free port, then serve on it from RunServe (which blocks) on this thread.
-  ServeOptions options = Options();
-  {
-    StaticServer probe(options);
-    options.port = probe.Start();
-  }
-  // SIGTERM is blocked here and in the helper thread (it inherits the mask), so RunServe's
-  // sigtimedwait takes it instead of the default action ending the test program.
-  sigset_t term, previous;
-  sigemptyset(&term);
-  sigaddset(&term, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &term, &previous);
+  // Serve on a free port from RunServe (which blocks) on this thread.
+  const ServeOptions options = OptionsOnAFreePort();
+  const BlockSigterm block;
   std::atomic<int> status{-1};
   std::thread helper([&] {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
@@ -587,7 +606,6 @@ TEST_F(StaticServerTest, RunServeServesUntilSigterm) {
   });
   const int rc = RunServe(options);
   helper.join();
-  pthread_sigmask(SIG_SETMASK, &previous, nullptr);
   EXPECT_EQ(rc, 0);
   EXPECT_EQ(status, 200);
   EXPECT_EQ(RawGet(options.port, "/"), "") << "still listening after SIGTERM";
@@ -816,15 +834,8 @@ TEST_F(StaticServerTest, StopReturnsPromptlyWithSlowClientsAndStalledDownloads) 
 }
 
 TEST_F(StaticServerTest, RunServeStopsWithinTwoSecondsOfSigtermWhileSlowClientsWait) {
-  ServeOptions options = Options();
-  {
-    StaticServer probe(options);
-    options.port = probe.Start();
-  }
-  sigset_t term, previous;
-  sigemptyset(&term);
-  sigaddset(&term, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &term, &previous);
+  const ServeOptions options = OptionsOnAFreePort();
+  const BlockSigterm block;
   std::atomic<bool> returned{false};
   std::atomic<int> status{-1};
   Clock::time_point signalled;
@@ -847,7 +858,6 @@ TEST_F(StaticServerTest, RunServeStopsWithinTwoSecondsOfSigtermWhileSlowClientsW
   const auto stopped = Clock::now();
   returned = true;
   helper.join();
-  pthread_sigmask(SIG_SETMASK, &previous, nullptr);
   EXPECT_EQ(rc, 0);
   EXPECT_EQ(status, 200);
   EXPECT_LT(stopped - signalled, milliseconds(2000)) << "RunServe took over 2 s after SIGTERM";

@@ -34,6 +34,26 @@ fi
   echo "# target | runs | last status line | findings (inputs kept) | build"
 } >"$summary"
 
+# One line per kept input of a target's findings, counted: the uncaught exception or the
+# sanitizer's summary, and the innermost EyeLevel function on the stack (replayed, since the
+# fork-mode log holds no report).
+describe_findings() {
+  local exe=$1 artifacts=$2 f out what where scratch
+  scratch=$(mktemp -d)  # Where a replay may write its own copy of the input.
+  for f in "$artifacts"*; do
+    [ -f "$f" ] || continue
+    out=$(timeout 120 nice -n 19 "$exe" -rss_limit_mb=2048 -timeout=25 \
+      -artifact_prefix="$scratch/" "$f" 2>&1)
+    what=$(grep -m1 -A1 '^terminate called' <<<"$out" | tr -s '\n ' ' ')
+    [ -n "$what" ] || what=$(grep -m1 -E 'runtime error:|internal error' <<<"$out")
+    [ -n "$what" ] || what=$(grep -m1 '^SUMMARY: ' <<<"$out")
+    [ -n "$what" ] || what="no report on replay (flaky, or a timeout / out-of-memory)"
+    where=$(grep -m1 -oE ' in eyelevel::[^(]*' <<<"$out" | sed 's/^ in //')
+    echo "${what% }, in ${where:-?}"
+  done | sort | uniq -c | sed 's/^ */    /'
+  rm -rf "$scratch"
+}
+
 # The target list is read once, before any rebuild.
 mapfile -t entries < <(grep -v '^#' "$list")
 for entry in "${entries[@]}"; do
@@ -58,18 +78,18 @@ for entry in "${entries[@]}"; do
         -print_final_stats=1 -artifact_prefix="$artifacts")
   if [ "$dict" != "-" ]; then args+=(-dict="$dict"); fi
   echo "long_run: $name from $(date -Is): $exe ${args[*]} $corpora/$name $seeds" >"$log"
+  touch "$logs/$name.started"
   (cd "$logs" && nice -n 19 "$exe" "${args[@]}" "$corpora/$name" "$seeds") >>"$log" 2>&1
   rc=$?
+  # Scratch folders of fuzzing processes that crashed or were stopped (they skip the clean-up).
+  find "${TMPDIR:-/tmp}" -maxdepth 1 -name "eyelevel-fuzz-$name-*" -newer "$logs/$name.started" \
+    -exec rm -rf {} +
   echo "long_run: $name ended $(date -Is), rc $rc" >>"$log"
 
   last=$(grep -E '^#[0-9]+:? .*cov:' "$log" | tail -n 1)
   runs=$(sed -E 's/^#([0-9]+).*/\1/' <<<"$last")
   findings=$(find "$artifacts" -type f | wc -l)
   echo "$name | ${runs:-?} | ${last:-no status line} | $findings | $built" >>"$summary"
-  if [ "$findings" -gt 0 ]; then
-    # One line per distinct report: the sanitizer / libFuzzer summary, or the uncaught exception.
-    grep -hE '^SUMMARY: |^terminate called|runtime error:' "$log" | sort | uniq -c |
-      sed 's/^/    /' >>"$summary"
-  fi
+  if [ "$findings" -gt 0 ]; then describe_findings "$exe" "$artifacts" >>"$summary"; fi
 done
 echo "# finished $(date -Is)" >>"$summary"

@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <exception>
 #include <memory>
 #include <mutex>
 
@@ -84,6 +85,12 @@ std::optional<PanoPose> ReadPanoPose(const std::filesystem::path& path) {
     pose.pitch_deg = XmpAngle(xmp, "Xmp.GPano.PosePitchDegrees", -90.0, 90.0, true, path);
     pose.roll_deg = XmpAngle(xmp, "Xmp.GPano.PoseRollDegrees", -180.0, 180.0, true, path);
   } catch (const Exiv2::AnyError& e) {
+    throw Error(path.string() + ": cannot read the image metadata: " + e.what());
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    // exiv2 0.27 also throws standard exceptions on corrupt files (std::overflow_error from its
+    // WebP reader on a RIFF size of 0xffffffff: found by fuzz/xmp_fuzzer.cc).
     throw Error(path.string() + ": cannot read the image metadata: " + e.what());
   }
   if (pose.projection_type.empty() && !pose.heading_deg && !pose.HasTilt()) return std::nullopt;

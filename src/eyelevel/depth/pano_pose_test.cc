@@ -92,6 +92,19 @@ TEST(PanoPoseTest, MissingOrUnreadableFilesThrowNamingThem) {
       << message;
 }
 
+TEST(PanoPoseTest, CorruptWebpIsAnErrorNotAnotherException) {
+  // Found by fuzz/xmp_fuzzer.cc: a RIFF size of 0xffffffff makes exiv2 0.27 throw
+  // std::overflow_error.
+  const TempDir dir;
+  const std::filesystem::path webp = dir / "bad.webp";
+  const char bytes[16] = {'R', 'I', 'F', 'F', '\xff', '\xff', '\xff', '\xff',
+                          'W', 'E', 'B', 'P', 0,      0,      0,      0x15};
+  std::ofstream(webp, std::ios::binary).write(bytes, sizeof(bytes));
+  const std::string message = ErrorMessage([&] { ReadPanoPose(webp); });
+  EXPECT_NE(message.find(webp.string() + ": cannot read the image metadata"), std::string::npos)
+      << message;
+}
+
 TEST(PanoPoseTest, BadAnglesThrowNamingFileAndProperty) {
   const TempDir dir;
   const auto not_a_number =

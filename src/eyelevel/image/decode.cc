@@ -470,20 +470,24 @@ const char* ImageFormatName(ImageFormat format) {
 
 ImageHeader ReadImageHeader(const fs::path& path, const std::string& what) {
   CheckInputFile(path, what);
-  const std::vector<uint8_t> bytes = ReadBytes(path, what, kHeaderBytes);
-  const ImageFormat format = SniffOrThrow(path, what, bytes);
-  const ImageHeader header = HeaderOf(path, what, format, bytes);
+  const std::vector<uint8_t> head = ReadBytes(path, what, kHeaderBytes);
+  const ImageHeader header = HeaderOf(path, what, SniffOrThrow(path, what, head), head);
   CheckImageSize(header.width, header.height, path.string() + ": " + what);
   return header;
 }
 
 cv::Mat DecodeImageFile(const fs::path& path, const std::string& what) {
-  const ImageHeader header = ReadImageHeader(path, what);
+  CheckInputFile(path, what);
+  // The first MiB gives the header; PNG and JPEG are decoded from memory, so a file that fits in
+  // it is read only once.
+  std::vector<uint8_t> bytes = ReadBytes(path, what, kHeaderBytes);
+  const ImageHeader header = HeaderOf(path, what, SniffOrThrow(path, what, bytes), bytes);
+  CheckImageSize(header.width, header.height, path.string() + ": " + what);
   const std::string prefix = path.string() + ": cannot read " + what;
   cv::Mat mat;
   try {
     if (header.format == ImageFormat::kPng || header.format == ImageFormat::kJpeg) {
-      const std::vector<uint8_t> bytes = ReadBytes(path, what);
+      if (bytes.size() == kHeaderBytes) bytes = ReadBytes(path, what);  // The rest of the file.
       mat = header.format == ImageFormat::kPng ? DecodePng(path, what, bytes)
                                                : DecodeJpeg(path, what, bytes);
     } else {

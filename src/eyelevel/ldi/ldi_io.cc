@@ -51,14 +51,14 @@ cv::Mat Read(const fs::path& path, int type, int width, int height) {
   if (!fs::is_regular_file(status)) {
     throw Error(path.string() + ": LDI layer file is not a regular file");
   }
-  const ImageHeader header = ReadImageHeader(path, "LDI layer file");
-  if (header.width != width || header.height != height) {
+  // Decoding checks the size against the pixel limit from the header first.
+  const cv::Mat mat = DecodeImageFile(path, "LDI layer file");
+  if (mat.cols != width || mat.rows != height) {
     throw Error(path.string() + ": expected a " + std::to_string(width) + "x" +
                 std::to_string(height) + " image of the LDI's layout, the file is " +
-                std::to_string(header.width) + "x" + std::to_string(header.height));
+                std::to_string(mat.cols) + "x" + std::to_string(mat.rows));
   }
-  const cv::Mat mat = DecodeImageFile(path, "LDI layer file");
-  if (mat.type() != type || mat.cols != width || mat.rows != height) {
+  if (mat.type() != type) {
     throw Error(path.string() + ": expected a " + std::to_string(width) + "x" +
                 std::to_string(height) + " image of the LDI's layout");
   }

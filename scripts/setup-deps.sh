@@ -17,6 +17,10 @@ packages=(
   libembree-dev       # ray tracing for the synthetic ground truth (synth/)
   libtbb-dev
   mypaint-data-extras # tileable photographic surface scans, used as synth textures
+  sweethome3d-furniture # CC0 / CC-BY furniture catalogues (.sh3f: textured OBJ models) for synth
+  blender-data        # CC0 world HDRIs (datafiles/studiolights/world) lighting the synth scenes
+  libzip-dev          # reads the .sh3f catalogues (zip archives) (synth/catalogue)
+  libtinyobjloader-dev # reads their OBJ/MTL models (synth/catalogue)
   libcli11-dev
   nlohmann-json3-dev
   libspdlog-dev

@@ -1,5 +1,6 @@
 #include "eyelevel/synth/scene.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Geometry>
@@ -18,7 +19,28 @@ uint32_t SynthScene::AddVertex(const Eigen::Vector3d& p) {
   vertices_.push_back(static_cast<float>(p.x()));
   vertices_.push_back(static_cast<float>(p.y()));
   vertices_.push_back(static_cast<float>(p.z()));
+  normals_.insert(normals_.end(), {0.0f, 0.0f, 0.0f});
+  uvs_.insert(uvs_.end(), {0.0f, 0.0f});
   return static_cast<uint32_t>(vertices_.size() / 3 - 1);
+}
+
+uint32_t SynthScene::AddShadedVertex(const Eigen::Vector3d& p, const Eigen::Vector3f& normal,
+                                     const Eigen::Vector2f& uv) {
+  const uint32_t index = AddVertex(p);
+  std::copy(normal.data(), normal.data() + 3, normals_.end() - 3);
+  std::copy(uv.data(), uv.data() + 2, uvs_.end() - 2);
+  return index;
+}
+
+void SynthScene::AddIndexedTriangle(uint32_t a, uint32_t b, uint32_t c, int object) {
+  EL_CHECK_GE(object, 0);
+  EL_CHECK_LT(object, static_cast<int>(objects_.size()));
+  const auto n = static_cast<uint32_t>(vertices_.size() / 3);
+  EL_CHECK_LT(a, n);
+  EL_CHECK_LT(b, n);
+  EL_CHECK_LT(c, n);
+  indices_.insert(indices_.end(), {a, b, c});
+  triangle_object_.push_back(static_cast<uint32_t>(object));
 }
 
 void SynthScene::AddTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b,

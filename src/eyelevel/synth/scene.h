@@ -5,11 +5,14 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "eyelevel/image/image.h"
+#include "eyelevel/synth/environment.h"
 #include "eyelevel/synth/textures.h"
 
 namespace eyelevel {
@@ -23,6 +26,21 @@ struct SceneObject {
   uint8_t label = 0;      // DESIGN.md semantic class.
   uint16_t instance = 0;  // Instance id (0 = none).
   bool emissive = false;  // Lamps and windows: shown at `material.base` brightness, unlit.
+
+  // Light transport of the path tracer (generator 3; SceneTracer::Render ignores these).
+  Eigen::Vector3f emission = Eigen::Vector3f::Zero();  // Area-light radiance, linear RGB.
+  // Albedo source: a texture sampled at the vertex uvs times `tint` (catalogue models), else
+  // `tint` alone when `flat`, else the procedural material.
+  const ImageF* texture = nullptr;  // Linear RGB; owned by the catalogue, outlives the scene.
+  bool flat = false;
+  Eigen::Vector3f tint = Eigen::Vector3f::Ones();
+  float specular = 0.0f;  // Weight of the glossy lobe in [0, 1] (floors 0.02..0.1, mirrors 1).
+  float gloss_exponent = 0.0f;  // Phong exponent of the glossy lobe; 0 = a perfect mirror.
+  float opacity = 1.0f;         // Chance that a colour ray stops here; glass is below 1.
+  Eigen::Vector3f transmission = Eigen::Vector3f::Ones();  // Tint of what is seen through it.
+  // A window pane: colour rays pass through it to the environment, and next-event estimation
+  // samples it as a light showing the environment (a portal).
+  bool portal = false;
 };
 
 struct PointLight {
@@ -39,6 +57,9 @@ struct SceneLighting {
   Eigen::Vector3f ambient = Eigen::Vector3f(0.35f, 0.35f, 0.38f);  // Scaled by occlusion.
   std::vector<PointLight> lights;                                  // Indoor lights, with shadows.
   double ao_distance_m = 1.0;  // Reach of ambient-occlusion rays.
+  // Path tracer (generator 3): the environment seen outdoors and through windows (portals);
+  // none = black.
+  std::shared_ptr<const EnvironmentMap> environment;
 };
 
 class SynthScene {
@@ -47,6 +68,8 @@ class SynthScene {
   uint64_t seed = 0;
   Eigen::Vector2d camera_xz = Eigen::Vector2d::Zero();  // Camera position on the ground (y = 0).
   SceneLighting lighting;
+  std::vector<int> models_used;  // Catalogue entries placed (photoreal families).
+  std::string environment_name;  // HDRI lighting the scene (photoreal families), or empty.
 
   // Adds an object and returns its index.
   int AddObject(const SceneObject& object);
@@ -80,7 +103,15 @@ class SynthScene {
     }
   }
 
-  const std::vector<float>& vertices() const { return vertices_; }   // x y z per vertex.
+  // A triangle of shared vertices with normals and texture coordinates (catalogue meshes).
+  uint32_t AddShadedVertex(const Eigen::Vector3d& p, const Eigen::Vector3f& normal,
+                           const Eigen::Vector2f& uv);
+  void AddIndexedTriangle(uint32_t a, uint32_t b, uint32_t c, int object);
+
+  const std::vector<float>& vertices() const { return vertices_; }  // x y z per vertex.
+  // Per vertex: unit normal (x y z; zero where the face normal applies) and uv (u v).
+  const std::vector<float>& vertex_normals() const { return normals_; }
+  const std::vector<float>& vertex_uvs() const { return uvs_; }
   const std::vector<uint32_t>& indices() const { return indices_; }  // 3 per triangle.
   const std::vector<uint32_t>& triangle_objects() const { return triangle_object_; }
   size_t num_triangles() const { return triangle_object_.size(); }
@@ -90,6 +121,8 @@ class SynthScene {
 
   std::vector<SceneObject> objects_;
   std::vector<float> vertices_;
+  std::vector<float> normals_;
+  std::vector<float> uvs_;
   std::vector<uint32_t> indices_;
   std::vector<uint32_t> triangle_object_;
 };

@@ -55,6 +55,7 @@ class SceneTracer {
   float TraceDistance(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const;
 
  private:
+  friend class PathTracer;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Lays out the data of the shipped depth network's training stages (models/MODEL_CARD.md):
+# Lays out the data of the shipped depth network's training stages (models/MODEL_CARD.md), made by
+# generator 2 (the procedural scenes the shipped weights were trained on):
 #   DIR/train-inpaint  100 scenes, seed 7000 (stage 1; also the inpainter's data)
 #   DIR/train-extra    200 scenes, seed 7001
 #   DIR/train-extra2   200 scenes, seed 7002
@@ -19,7 +20,7 @@ dir=$(cd "$dir" && pwd)
 
 synth() {  # synth NAME COUNT SEED [SYNTH OPTIONS...]
   if [[ ! -f "$dir/$1/.complete" ]]; then
-    "$eyelevel" synth --count "$2" --family mixed --seed "$3" "${@:4}" -o "$dir/$1"
+    "$eyelevel" synth --generator 2 --count "$2" --family mixed --seed "$3" "${@:4}" -o "$dir/$1"
     touch "$dir/$1/.complete"
   fi
 }

@@ -20,6 +20,7 @@ class InpaintCropsTest : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new TempDir("eyelevel_crops_");
     SynthOptions synth;
+    synth.generator = 2;
     synth.families = {SceneFamily::kRoom, SceneFamily::kStreet};
     synth.count = 3;
     synth.seed = 4242;

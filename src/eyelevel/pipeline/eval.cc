@@ -85,8 +85,11 @@ void EvalOptions::Check() const {
 std::string FormatEvalMarkdown(const EvalResult& result, const EvalOptions& options) {
   std::ostringstream md;
   md << "# EyeLevel evaluation\n\n";
-  md << "Data set: `" << options.dataset.string() << "` (" << result.scenes
-     << " scenes), depth: " << options.depth_source << ".\n\n";
+  md << "Data set: `" << options.dataset.string() << "` (" << result.scenes << " scenes";
+  for (size_t i = 0; i < result.generators.size(); ++i) {
+    md << (i == 0 ? ", made by " : " and ") << result.generators[i];
+  }
+  md << "), depth: " << options.depth_source << ".\n\n";
   md << "Metrics are means over views of per-view values, on sRGB in [0, 1]. SSIM: Gaussian "
         "window sigma 1.5, wrapping across the seam. WS-PSNR: rows weighted by cos(latitude). "
         "**FLIP** (Andersson et al. 2020, LDR, "
@@ -196,6 +199,12 @@ EvalResult RunEval(const EvalOptions& options) {
 
   EvalResult result;
   result.scenes = static_cast<int>(scenes.size());
+  for (const SynthSceneInfo& s : scenes) {
+    if (std::find(result.generators.begin(), result.generators.end(), s.generator) ==
+        result.generators.end()) {
+      result.generators.push_back(s.generator);
+    }
+  }
   const std::shared_ptr<const DepthNetwork> network =
       options.depth_source == "estimated" ? LoadDepthNetwork(options.depth_weights) : nullptr;
   Progress progress("eval", static_cast<int64_t>(scenes.size() * options.shifts_m.size()));

@@ -51,6 +51,7 @@ struct EvalCell {
 };
 
 struct EvalResult {
+  std::vector<std::string> generators;  // Distinct meta.json "generator" values of the scenes.
   // [shift name]["family" or "all"][method]
   std::map<std::string, std::map<std::string, std::map<std::string, EvalCell>>> cells;
   // Estimated depth only: errors of the depth given to the methods against the truth on the

@@ -22,6 +22,7 @@ class EvalTest : public ::testing::Test {
     temp_ = new TempDir("eyelevel_eval_");
     dir_ = &temp_->path();
     SynthOptions options;
+    options.generator = 2;
     options.families = {SceneFamily::kRoom, SceneFamily::kStreet};
     options.count = 2;
     options.seed = 7;

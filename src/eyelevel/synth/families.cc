@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <string>
 
 #include <Eigen/Geometry>
 
@@ -596,15 +597,30 @@ const char* FamilyName(SceneFamily family) {
       return "park";
     case SceneFamily::kStreet:
       return "street";
+    case SceneFamily::kHome:
+      return "home";
+    case SceneFamily::kHall:
+      return "hall";
+    case SceneFamily::kYard:
+      return "yard";
   }
   return "?";
+}
+
+bool IsPhotorealFamily(SceneFamily family) {
+  return family == SceneFamily::kHome || family == SceneFamily::kHall ||
+         family == SceneFamily::kYard;
 }
 
 SceneFamily ParseFamily(const std::string& name) {
   for (SceneFamily family : kAllFamilies) {
     if (name == FamilyName(family)) return family;
   }
-  throw Error("unknown scene family '" + name + "' (room, corridor, park, street)");
+  for (SceneFamily family : kPhotorealFamilies) {
+    if (name == FamilyName(family)) return family;
+  }
+  throw Error("unknown scene family '" + name +
+              "' (room, corridor, park, street, home, hall, yard)");
 }
 
 SynthScene GenerateScene(SceneFamily family, uint64_t seed, const TextureLibrary& textures) {
@@ -618,8 +634,13 @@ SynthScene GenerateScene(SceneFamily family, uint64_t seed, const TextureLibrary
       return Park(builder);
     case SceneFamily::kStreet:
       return Street(builder);
+    case SceneFamily::kHome:
+    case SceneFamily::kHall:
+    case SceneFamily::kYard:
+      break;
   }
-  EL_UNREACHABLE();
+  throw Error(std::string("scene family '") + FamilyName(family) +
+              "' is photoreal: it needs the catalogue and generator 3");
 }
 
 }  // namespace eyelevel

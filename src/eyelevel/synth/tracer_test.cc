@@ -210,6 +210,7 @@ class SynthDatasetTest : public ::testing::Test {
  protected:
   SynthOptions SmallOptions(const fs::path& out) const {
     SynthOptions options;
+    options.generator = 2;
     options.families = {SceneFamily::kRoom, SceneFamily::kCorridor, SceneFamily::kPark,
                         SceneFamily::kStreet};
     options.count = 4;

@@ -4,8 +4,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -236,7 +238,8 @@ TEST_F(CliTest, ReducedBenchSetSynthesizesAndEvaluates) {
   ASSERT_EQ(eval.exit_code, 0) << eval.output;
   std::ifstream md(Path("report") + "/report.md");
   const std::string text((std::istreambuf_iterator<char>(md)), {});
-  for (const char* family : {"room", "corridor", "park", "street"}) {
+  EXPECT_NE(text.find("made by eyelevel-synth 3"), std::string::npos) << text;
+  for (const char* family : {"home", "hall", "yard"}) {
     EXPECT_NE(text.find(std::string("| ") + family + " | parallax |"), std::string::npos) << text;
     EXPECT_NE(text.find(std::string("| ") + family + " | ldi-diffusion |"), std::string::npos);
   }
@@ -251,7 +254,7 @@ TEST_F(CliTest, ReducedBenchSetSynthesizesAndEvaluates) {
   EXPECT_NE(text2.find("Estimated depth against the truth"), std::string::npos) << text2;
   EXPECT_NE(text2.find("Floor-fit scale error"), std::string::npos) << text2;
   EXPECT_NE(text2.find("median signed error"), std::string::npos) << text2;
-  for (const char* family : {"room", "corridor", "park", "street"}) {
+  for (const char* family : {"home", "hall", "yard"}) {
     EXPECT_NE(text2.find(std::string("| ") + family + " | 0."), std::string::npos) << family;
   }
   // One signed camera-height ratio per scene whose floor was fitted, each a positive number.
@@ -443,6 +446,233 @@ TEST_F(CliTest, ExportBadInputs) {
 TEST_F(CliTest, UnknownSubcommandFails) {
   const RunResult r = RunEyelevel("frobnicate");
   EXPECT_NE(r.exit_code, 0);
+}
+
+// compare --depth: depth map A against reference depth B.
+
+// The fixture's depth multiplied by `factor`, written as `name`.
+void WriteScaledDepth(const std::string& from, const std::string& name, double factor) {
+  DepthMap depth = ReadDepth(from);
+  for (float& v : depth.values()) v = static_cast<float>(v * factor);
+  WriteDepth(name, depth);
+}
+
+// The line of `output` that starts with `name` and a space ("" if none).
+std::string TableRow(const std::string& output, const std::string& name) {
+  size_t start = 0;
+  while (start < output.size()) {
+    const size_t end = std::min(output.find('\n', start), output.size());
+    const std::string line = output.substr(start, end - start);
+    if (line.rfind(name + " ", 0) == 0) return line;
+    start = end + 1;
+  }
+  return "";
+}
+
+nlohmann::json CompareDepthJson(const std::string& args) {
+  const RunResult r = RunEyelevel("compare --depth " + args + " --json");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  if (r.exit_code != 0) return {};
+  return nlohmann::json::parse(r.output);
+}
+
+// Runs a `compare --depth` that must fail with exit code 1 and one error line naming `message`.
+void ExpectCompareDepthError(const std::string& args, const std::string& message) {
+  const RunResult r = RunEyelevel("compare --depth " + args);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(message), std::string::npos) << "output: " << r.output;
+  EXPECT_EQ(CountLines(r.output), 1) << "output: " << r.output;
+  EXPECT_EQ(r.output.rfind("eyelevel: error: ", 0), 0u) << r.output;
+}
+
+TEST_F(CliTest, CompareDepthWithItselfIsPerfect) {
+  const nlohmann::json j = CompareDepthJson(Path("depth.exr") + " " + Path("depth.exr"));
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j["pixels"].get<int>(), 128 * 64);
+  EXPECT_EQ(j["scale"].get<double>(), 1.0);
+  for (const char* row : {"raw", "aligned"}) {
+    EXPECT_EQ(j[row]["abs_rel"].get<double>(), 0.0) << row;
+    EXPECT_EQ(j[row]["rmse"].get<double>(), 0.0) << row;
+    EXPECT_EQ(j[row]["delta1"].get<double>(), 1.0) << row;
+  }
+  // The text table: one raw and one aligned row, both perfect.
+  const RunResult text =
+      RunEyelevel("compare --depth " + Path("depth.exr") + " " + Path("depth.exr"));
+  ASSERT_EQ(text.exit_code, 0) << text.output;
+  for (const char* row : {"raw", "aligned"}) {
+    const std::string line = TableRow(text.output, row);
+    EXPECT_NE(line.find(" 0.0000 "), std::string::npos) << row << " in " << text.output;
+    EXPECT_NE(line.find(" 100.00%"), std::string::npos) << row << " in " << text.output;
+  }
+  EXPECT_EQ(text.output.find("not meaningful"), std::string::npos) << text.output;
+}
+
+TEST_F(CliTest, CompareDepthAgainstAScaledCopy) {
+  WriteScaledDepth(Path("depth.exr"), Path("double.exr"), 2.0);
+  // A = 2 B: |2g - g| / g = 1; the ratio 2 fails all three thresholds (1.25^3 = 1.953125 < 2);
+  // median scale 1/2.
+  const nlohmann::json ab = CompareDepthJson(Path("double.exr") + " " + Path("depth.exr"));
+  ASSERT_TRUE(ab.is_object());
+  EXPECT_NEAR(ab["raw"]["abs_rel"].get<double>(), 1.0, 1e-6);
+  EXPECT_NEAR(ab["raw"]["rmse_log"].get<double>(), std::log(2.0), 1e-6);
+  EXPECT_EQ(ab["raw"]["delta1"].get<double>(), 0.0);
+  EXPECT_EQ(ab["raw"]["delta2"].get<double>(), 0.0);
+  EXPECT_EQ(ab["raw"]["delta3"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(ab["scale"].get<double>(), 0.5);
+  EXPECT_NEAR(ab["aligned"]["abs_rel"].get<double>(), 0.0, 1e-6);
+  EXPECT_EQ(ab["aligned"]["delta1"].get<double>(), 1.0);
+  // The other way round, A = B / 2: |g/2 - g| / g = 0.5, scale 2.
+  const nlohmann::json ba = CompareDepthJson(Path("depth.exr") + " " + Path("double.exr"));
+  ASSERT_TRUE(ba.is_object());
+  EXPECT_NEAR(ba["raw"]["abs_rel"].get<double>(), 0.5, 1e-6);
+  EXPECT_EQ(ba["raw"]["delta1"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(ba["scale"].get<double>(), 2.0);
+  EXPECT_NEAR(ba["aligned"]["abs_rel"].get<double>(), 0.0, 1e-6);
+  EXPECT_EQ(ba["aligned"]["delta1"].get<double>(), 1.0);
+}
+
+TEST_F(CliTest, CompareDepthJsonHasEveryField) {
+  const nlohmann::json j = CompareDepthJson(Path("depth.exr") + " " + Path("depth.exr"));
+  ASSERT_TRUE(j.is_object());
+  for (const char* field : {"mode", "a", "b", "units_a", "units_b", "rmse_units", "raw_meaningful",
+                            "a_size", "b_size", "resized", "weighting", "max_depth", "pixels",
+                            "selected_pixels", "median_a", "median_b", "scale", "raw", "aligned"}) {
+    EXPECT_TRUE(j.contains(field)) << field << " in " << j.dump();
+  }
+  for (const char* row : {"raw", "aligned"}) {
+    for (const char* metric : {"abs_rel", "rmse", "rmse_log", "delta1", "delta2", "delta3"}) {
+      EXPECT_TRUE(j[row][metric].is_number()) << row << "." << metric << " in " << j.dump();
+    }
+  }
+  EXPECT_EQ(j["mode"], "depth");
+  EXPECT_EQ(j["rmse_units"], "m");
+  EXPECT_TRUE(j["raw_meaningful"].get<bool>());
+  EXPECT_FALSE(j["resized"].get<bool>());
+  EXPECT_TRUE(j["max_depth"].is_null());
+}
+
+TEST_F(CliTest, CompareDepthReadsUnitsOfSixteenBitFiles) {
+  // The fixture's depth as 16-bit PNGs: in millimetres, and in relative units (5000 per metre).
+  const DepthMap depth = ReadDepth(Path("depth.exr"));
+  ImageU16 mm(depth.width(), depth.height(), 1), relative(depth.width(), depth.height(), 1);
+  for (size_t i = 0; i < depth.num_pixels(); ++i) {
+    mm.values()[i] = static_cast<uint16_t>(std::lround(depth.values()[i] * 1000.0));
+    relative.values()[i] = static_cast<uint16_t>(std::lround(depth.values()[i] * 5000.0));
+  }
+  ASSERT_LT(*std::max_element(depth.values().begin(), depth.values().end()), 13.0f);
+  WriteInstances(Path("mm.png"), mm);
+  WriteInstances(Path("relative.png"), relative);
+
+  const nlohmann::json metric = CompareDepthJson(Path("depth.exr") + " " + Path("mm.png"));
+  ASSERT_TRUE(metric.is_object());
+  EXPECT_LT(metric["raw"]["abs_rel"].get<double>(), 1e-3);
+  EXPECT_NEAR(metric["scale"].get<double>(), 1.0, 1e-3);
+
+  const nlohmann::json rel =
+      CompareDepthJson(Path("depth.exr") + " " + Path("relative.png") + " --units-b relative");
+  ASSERT_TRUE(rel.is_object());
+  EXPECT_FALSE(rel["raw_meaningful"].get<bool>());
+  EXPECT_EQ(rel["rmse_units"], "relative");
+  EXPECT_NEAR(rel["scale"].get<double>(), 5000.0, 5.0);
+  EXPECT_LT(rel["aligned"]["abs_rel"].get<double>(), 1e-3);
+  EXPECT_EQ(rel["aligned"]["delta1"].get<double>(), 1.0);
+  EXPECT_GT(rel["raw"]["abs_rel"].get<double>(), 0.99);  // Metres against 1/5000 units.
+
+  const RunResult text = RunEyelevel("compare --depth " + Path("depth.exr") + " " +
+                                     Path("relative.png") + " --units-b relative");
+  ASSERT_EQ(text.exit_code, 0) << text.output;
+  EXPECT_NE(text.output.find("(not meaningful)"), std::string::npos) << text.output;
+  EXPECT_NE(text.output.find("B is in relative units"), std::string::npos) << text.output;
+}
+
+TEST_F(CliTest, CompareDepthResizesAToB) {
+  WriteRoom("small_pano.png", "small_depth.exr", 64, 32);
+  const nlohmann::json j = CompareDepthJson(Path("small_depth.exr") + " " + Path("depth.exr"));
+  ASSERT_TRUE(j.is_object());
+  EXPECT_TRUE(j["resized"].get<bool>());
+  EXPECT_EQ(j["pixels"].get<int>(), 128 * 64);
+  EXPECT_GT(j["raw"]["delta1"].get<double>(), 0.95);
+  const RunResult text =
+      RunEyelevel("compare --depth " + Path("small_depth.exr") + " " + Path("depth.exr"));
+  ASSERT_EQ(text.exit_code, 0) << text.output;
+  EXPECT_NE(text.output.find("A resized from 64x32 to 128x64"), std::string::npos) << text.output;
+}
+
+TEST_F(CliTest, CompareDepthMaskAndMaxDepthSelectPixels) {
+  ImageU8 mask(128, 64, 1, 0);
+  for (int y = 0; y < 10; ++y)
+    for (int x = 0; x < 128; ++x) mask.at(x, y) = 1;
+  WriteMask(Path("mask.png"), mask);
+  const nlohmann::json masked =
+      CompareDepthJson(Path("depth.exr") + " " + Path("depth.exr") + " --mask " + Path("mask.png"));
+  ASSERT_TRUE(masked.is_object());
+  EXPECT_EQ(masked["pixels"].get<int>(), 10 * 128);
+  EXPECT_EQ(masked["mask"], Path("mask.png"));
+
+  // The room seen from 1.4 m: the floor and nearby walls are nearer than 3 m, the rest farther.
+  const DepthMap depth = ReadDepth(Path("depth.exr"));
+  int below = 0;
+  for (const float v : depth.values()) below += v < 3.0f;
+  const nlohmann::json near =
+      CompareDepthJson(Path("depth.exr") + " " + Path("depth.exr") + " --max-depth 3");
+  ASSERT_TRUE(near.is_object());
+  EXPECT_EQ(near["pixels"].get<int>(), below);
+  EXPECT_GT(below, 0);
+  EXPECT_LT(below, 128 * 64);
+}
+
+TEST_F(CliTest, CompareDepthFlagsAFarInvalidCode) {
+  // One reference pixel holds 1e10 (as mp3d_render_depth.exr marks an invalid pixel).
+  DepthMap depth = ReadDepth(Path("depth.exr"));
+  depth.at(5, 5) = 1e10f;
+  WriteDepth(Path("far.exr"), depth);
+  const std::string args = "compare --depth " + Path("depth.exr") + " " + Path("far.exr");
+  const RunResult all = RunEyelevel(args);
+  ASSERT_EQ(all.exit_code, 0) << all.output;
+  EXPECT_NE(all.output.find("invalid-depth code"), std::string::npos) << all.output;
+  const RunResult capped = RunEyelevel(args + " --max-depth 1000");
+  ASSERT_EQ(capped.exit_code, 0) << capped.output;
+  EXPECT_EQ(capped.output.find("invalid-depth code"), std::string::npos) << capped.output;
+  const nlohmann::json j =
+      CompareDepthJson(Path("depth.exr") + " " + Path("far.exr") + " --max-depth 1000");
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j["pixels"].get<int>(), 128 * 64 - 1);
+  EXPECT_EQ(j["raw"]["rmse"].get<double>(), 0.0);
+}
+
+TEST_F(CliTest, CompareDepthBadInputs) {
+  ExpectCompareDepthError(Path("missing.exr") + " " + Path("depth.exr"), "missing.exr");
+  ExpectCompareDepthError(Path("depth.exr") + " " + Path("missing.exr"), "does not exist");
+  // A colour image is no depth map, and compare has no --depth-scale to suggest.
+  ExpectCompareDepthError(Path("pano.png") + " " + Path("depth.exr"), "not a depth map");
+  EXPECT_EQ(RunEyelevel("compare --depth " + Path("pano.png") + " " + Path("depth.exr"))
+                .output.find("--depth-scale"),
+            std::string::npos);
+  DepthMap nan_depth(128, 64, 1, std::numeric_limits<float>::quiet_NaN());
+  WriteDepth(Path("all_nan.exr"), nan_depth);
+  ExpectCompareDepthError(Path("all_nan.exr") + " " + Path("depth.exr"), "no pixel where both");
+  ExpectCompareDepthError(Path("depth.exr") + " " + Path("depth.exr") + " --max-depth 0.001",
+                          "below --max-depth");
+  WriteDepth(Path("square.exr"), DepthMap(64, 64, 1, 1.0f));
+  ExpectCompareDepthError(Path("square.exr") + " " + Path("depth.exr"), "aspect ratio");
+  WriteMask(Path("small_mask.png"), ImageU8(64, 32, 1, 1));
+  ExpectCompareDepthError(
+      Path("depth.exr") + " " + Path("depth.exr") + " --mask " + Path("small_mask.png"),
+      "small_mask.png: mask is 64x32");
+  // Depth options without --depth are a usage error.
+  const RunResult usage =
+      RunEyelevel("compare " + Path("pano.png") + " " + Path("pano.png") + " --units-b relative");
+  EXPECT_EQ(usage.exit_code, 2) << usage.output;
+  EXPECT_EQ(CountLines(usage.output), 1) << usage.output;
+}
+
+TEST_F(CliTest, CompareHelpDocumentsDepthOptions) {
+  const RunResult r = RunEyelevel("compare --help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* text : {"--depth", "--units-a", "--units-b", "--max-depth", "--mask", "--json",
+                           "relative", "median", "solid angle"}) {
+    EXPECT_NE(r.output.find(text), std::string::npos) << text << " in " << r.output;
+  }
 }
 
 }  // namespace

@@ -31,12 +31,6 @@ constexpr const char* kClassNames[] = {"void",   "floor",     "ceiling",  "wall"
                                        "sky",    "furniture", "object",   "vegetation",
                                        "person", "vehicle",   "structure"};
 
-// Per-scene seed: a hash of the base seed and the scene index.
-uint64_t SceneSeed(uint64_t base, int index) {
-  Rng rng(base ^ (0x9E3779B97F4A7C15ull * static_cast<uint64_t>(index + 1)));
-  return rng.Next();
-}
-
 void WriteText(const fs::path& path, const std::string& text) {
   WriteAtomically(path, [&](const fs::path& tmp) {
     std::ofstream out(tmp, std::ios::binary);
@@ -89,6 +83,11 @@ void WriteCredits(const fs::path& path, const SceneAssets& assets, const std::se
 }
 
 }  // namespace
+
+uint64_t SceneSeed(uint64_t base, int index) {
+  Rng rng(base ^ (0x9E3779B97F4A7C15ull * static_cast<uint64_t>(index + 1)));
+  return rng.Next();
+}
 
 std::string ViewFolderName(double shift_m) {
   char buffer[32];
@@ -167,6 +166,10 @@ std::optional<SynthViewInfo> SynthSceneInfo::View(double shift_m) const {
 SynthReport RunSynth(const SynthOptions& options) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
+  // Generator 3: the catalogue and HDRIs, and the credits of what the scenes use (read
+  // before the output folder is made, so that a missing asset leaves nothing behind).
+  std::optional<SceneAssets> assets;
+  if (options.generator == 3) assets = SceneAssets::Load(options.catalogues, options.hdris);
   std::error_code ec;
   fs::create_directories(options.output, ec);
   if (!fs::is_directory(options.output)) {
@@ -181,9 +184,6 @@ SynthReport RunSynth(const SynthOptions& options) {
   trace.aa_samples = options.aa_samples;
   trace.ao_rays = options.ao_rays;
 
-  // Generator 3: the catalogue and HDRIs, and the credits of what the scenes use.
-  std::optional<SceneAssets> assets;
-  if (options.generator == 3) assets = SceneAssets::Load(options.catalogues, options.hdris);
   std::set<int> models_used;
   std::set<std::string> environments_used;
   PathTraceOptions path_options;

@@ -91,6 +91,9 @@ struct SynthSceneInfo {
 // Lists the scenes of a data set folder (sorted by folder name), reading every meta.json.
 std::vector<SynthSceneInfo> ListSynthScenes(const std::filesystem::path& folder);
 
+// The seed of scene `index` of a data set with base seed `base` (a hash of both).
+uint64_t SceneSeed(uint64_t base, int index);
+
 // Name of the view folder for a shift: "h+0.25", "h-0.10", "h+0.00".
 std::string ViewFolderName(double shift_m);
 

@@ -640,21 +640,27 @@ void Columns(Builder& b, const Plan& plan, int r, const RoomStyle& s) {
   }
 }
 
+// A daylight outdoor HDRI: not the indoor ones of blender-data ("interior", "studio"), whose
+// walls would stand at infinity, nor "night"; any map when no other is left. -1 when none.
+int PickDaylightEnvironment(Builder& b) {
+  const SceneAssets& assets = b.assets;
+  std::vector<int> candidates;
+  for (int i = 0; i < assets.num_environments(); ++i) {
+    const std::string& name = assets.environment_name(i);
+    if (name != "interior" && name != "studio" && name != "night") candidates.push_back(i);
+  }
+  if (candidates.empty()) {
+    for (int i = 0; i < assets.num_environments(); ++i) candidates.push_back(i);
+  }
+  return b.Pick(candidates);
+}
+
 // Lighting of an indoor scene: day (the HDRI through the windows, lamps off or dim) or night.
 void IndoorLighting(Builder& b, bool* night) {
   const SceneAssets& assets = b.assets;
   *night = b.rng.Chance(0.25);
-  int env = -1;
-  if (assets.num_environments() > 0) {
-    const int n = assets.FindEnvironment("night");
-    if (*night && n >= 0) {
-      env = n;
-    } else {
-      do {
-        env = b.rng.UniformInt(0, assets.num_environments() - 1);
-      } while (env == n && assets.num_environments() > 1);
-    }
-  }
+  const int n = assets.FindEnvironment("night");
+  const int env = *night && n >= 0 ? n : PickDaylightEnvironment(b);
   if (env >= 0) {
     b.scene.lighting.environment =
         assets.Environment(env, *night ? 0.05f : static_cast<float>(b.rng.Uniform(1.0, 3.0)),
@@ -680,7 +686,8 @@ SynthScene Home(Builder& b, bool hall) {
   for (int k = 0; k < wings; ++k) {
     const int ww = cells(1.5, hall ? 8 : 3.5), wd = cells(1.5, hall ? 8 : 3.5);
     const int side = b.rng.UniformInt(0, 3);
-    const int along = b.rng.UniformInt(-w0 / 2, w0 / 2 - ww);
+    // A wing wider than the room is placed flush with its first corner.
+    const int along = b.rng.UniformInt(-w0 / 2, std::max(-w0 / 2, w0 / 2 - ww));
     if (side == 0)
       FillRect(plan, c + along, c + d0 - d0 / 2, c + along + ww, c + d0 - d0 / 2 + wd, 1);
     if (side == 1) FillRect(plan, c + along, c - d0 / 2 - wd, c + along + ww, c - d0 / 2, 1);
@@ -851,14 +858,7 @@ SynthScene Yard(Builder& b) {
   b.scene.lighting.outdoor = true;
   b.SetCamera(Vector2d(b.rng.Uniform(-2, 2), b.rng.Uniform(-2, 2)));
   const SceneAssets& assets = b.assets;
-  if (assets.num_environments() > 0) {
-    int env = 0;
-    const int night = assets.FindEnvironment("night");
-    const int studio = assets.FindEnvironment("studio");
-    do {
-      env = b.rng.UniformInt(0, assets.num_environments() - 1);
-    } while ((env == studio || (env == night && b.rng.Chance(0.8))) &&
-             assets.num_environments() > 2);
+  if (const int env = PickDaylightEnvironment(b); env >= 0) {
     b.scene.lighting.environment = assets.Environment(
         env, static_cast<float>(b.rng.Uniform(1.0, 3.0)), b.rng.Uniform(0, kTwoPi));
     b.scene.environment_name = assets.environment_name(env);

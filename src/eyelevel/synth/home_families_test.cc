@@ -116,6 +116,22 @@ TEST(HomeFamiliesTest, ScenesAreDeterministicClosedAndStandTheCameraOnTheGround)
   }
 }
 
+// Many seeds of every family build without a crash, with their camera on the ground (scene 201
+// of the transfer experiment's data, seed 9000, once divided by zero in a wing placement).
+TEST(HomeFamiliesTest, ManySeedsBuild) {
+  for (const SceneFamily family : kPhotorealFamilies) {
+    for (uint64_t seed = 0; seed < 40; ++seed) {
+      const SynthScene scene = GeneratePhotorealScene(family, 1000 + seed, Textures(), Assets());
+      EXPECT_GT(scene.num_triangles(), 100u) << FamilyName(family) << " seed " << seed;
+    }
+  }
+  SynthOptions options;
+  options.seed = 9000;
+  const SynthScene scene = GeneratePhotorealScene(SceneFamily::kHome, SceneSeed(options.seed, 201),
+                                                  Textures(), Assets());
+  EXPECT_GT(scene.num_triangles(), 100u);
+}
+
 // Same options, same bytes: the whole generator-3 data set (path tracing, film, effects).
 TEST(HomeFamiliesTest, SameSeedGivesTheSameBytes) {
   const TempDir tmp("photoreal_determinism");
@@ -179,6 +195,12 @@ TEST(HomeFamiliesTest, MissingOrCorruptAssetsAreErrorsNamingTheFile) {
   const fs::path bad_hdri = tmp.path() / "sky.exr";
   std::ofstream(bad_hdri) << "not an EXR file";
   expect_error_naming([&] { SceneAssets::Load({}, {bad_hdri}); }, bad_hdri.string());
+  // A data set whose assets fail leaves no output folder behind.
+  SynthOptions options;
+  options.output = tmp.path() / "data";
+  options.hdris = {bad_hdri};
+  EXPECT_THROW(RunSynth(options), Error);
+  EXPECT_FALSE(fs::exists(options.output));
 }
 
 }  // namespace

@@ -90,6 +90,49 @@ Eigen::Vector3f SampleTexture(const ImageF& texture, float u, float v) {
          ay * ((1 - ax) * at(x0, y0 + 1) + ax * at(x0 + 1, y0 + 1));
 }
 
+// A closest-hit query from o along d (tnear 0, tfar infinite).
+RTCRayHit RayHit(const Eigen::Vector3f& o, const Eigen::Vector3f& d) {
+  RTCRayHit rh;
+  rh.ray.org_x = o.x();
+  rh.ray.org_y = o.y();
+  rh.ray.org_z = o.z();
+  rh.ray.dir_x = d.x();
+  rh.ray.dir_y = d.y();
+  rh.ray.dir_z = d.z();
+  rh.ray.tnear = 0.0f;
+  rh.ray.tfar = kInf;
+  rh.ray.time = 0.0f;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  return rh;
+}
+
+// Albedo of `object` at barycentrics (bu, bv) of triangle t, world point p, normal n: its
+// texture at the interpolated uv, its flat tint, or its procedural material; in [0, 0.98].
+Eigen::Vector3f SurfaceAlbedo(const SynthScene& scene, const TextureLibrary& textures,
+                              const SceneObject& object, uint32_t t, float bu, float bv,
+                              const Eigen::Vector3f& p, const Eigen::Vector3f& n) {
+  Eigen::Vector3f albedo;
+  if (object.texture) {
+    const auto& uvs = scene.vertex_uvs();
+    const auto& idx = scene.indices();
+    const float bw = 1.0f - bu - bv;
+    const uint32_t i0 = idx[3 * t], i1 = idx[3 * t + 1], i2 = idx[3 * t + 2];
+    const float u = bw * uvs[2 * i0] + bu * uvs[2 * i1] + bv * uvs[2 * i2];
+    const float v = bw * uvs[2 * i0 + 1] + bu * uvs[2 * i1 + 1] + bv * uvs[2 * i2 + 1];
+    albedo = SampleTexture(*object.texture, u, v).cwiseProduct(object.tint);
+  } else if (object.flat) {
+    albedo = object.tint;
+  } else {
+    albedo = textures.Albedo(object.material, p.cast<double>(), n.cast<double>())
+                 .cwiseProduct(object.tint);
+  }
+  return albedo.cwiseMax(0.0f).cwiseMin(0.98f);
+}
+
 // Triangles sampled in proportion to a weight (area x power): an area light set.
 struct TriangleLights {
   std::vector<uint32_t> triangles;
@@ -241,7 +284,6 @@ Eigen::Vector3f PathTracer::TracePath(const Eigen::Vector3f& origin, const Eigen
   const EnvironmentMap* environment = lighting.environment.get();
   const auto& verts = scene.vertices();
   const auto& normals = scene.vertex_normals();
-  const auto& uvs = scene.vertex_uvs();
   const auto& indices = scene.indices();
   const bool nee = options.next_event;
   const bool sample_environment = nee && environment && lighting.outdoor;
@@ -325,21 +367,7 @@ Eigen::Vector3f PathTracer::TracePath(const Eigen::Vector3f& origin, const Eigen
     Eigen::Vector3f q = p;
     float travelled = 0.0f;
     for (int k = 0; k <= kMaxPassThrough; ++k) {
-      RTCRayHit ray;
-      ray.ray.org_x = q.x();
-      ray.ray.org_y = q.y();
-      ray.ray.org_z = q.z();
-      ray.ray.dir_x = w.x();
-      ray.ray.dir_y = w.y();
-      ray.ray.dir_z = w.z();
-      ray.ray.tnear = 0.0f;
-      ray.ray.tfar = kInf;
-      ray.ray.time = 0.0f;
-      ray.ray.mask = 0xFFFFFFFFu;
-      ray.ray.id = 0;
-      ray.ray.flags = 0;
-      ray.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      ray.hit.primID = RTC_INVALID_GEOMETRY_ID;
+      RTCRayHit ray = RayHit(q, w);
       rtcIntersect1(impl.rtc_scene, &context, &ray);
       if (ray.hit.geomID == RTC_INVALID_GEOMETRY_ID) return transmission;
       const uint32_t t = ray.hit.primID;
@@ -371,21 +399,7 @@ Eigen::Vector3f PathTracer::TracePath(const Eigen::Vector3f& origin, const Eigen
   bool diffuse_seen = false;  // A diffuse bounce happened on the way.
   int passes = 0;
   while (depth <= options.bounces + 1) {
-    RTCRayHit rh;
-    rh.ray.org_x = o.x();
-    rh.ray.org_y = o.y();
-    rh.ray.org_z = o.z();
-    rh.ray.dir_x = d.x();
-    rh.ray.dir_y = d.y();
-    rh.ray.dir_z = d.z();
-    rh.ray.tnear = 0.0f;
-    rh.ray.tfar = kInf;
-    rh.ray.time = 0.0f;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.id = 0;
-    rh.ray.flags = 0;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    RTCRayHit rh = RayHit(o, d);
     rtcIntersect1(impl.rtc_scene, &context, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
       // The environment, where no light sample accounted for it.
@@ -432,18 +446,7 @@ Eigen::Vector3f PathTracer::TracePath(const Eigen::Vector3f& origin, const Eigen
         ns = interpolated;
       }
     }
-    Eigen::Vector3f albedo;
-    if (object.texture) {
-      const float u = bw * uvs[2 * i0] + bu * uvs[2 * i1] + bv * uvs[2 * i2];
-      const float v = bw * uvs[2 * i0 + 1] + bu * uvs[2 * i1 + 1] + bv * uvs[2 * i2 + 1];
-      albedo = SampleTexture(*object.texture, u, v).cwiseProduct(object.tint);
-    } else if (object.flat) {
-      albedo = object.tint;
-    } else {
-      albedo = impl.textures.Albedo(object.material, p.cast<double>(), n.cast<double>())
-                   .cwiseProduct(object.tint);
-    }
-    albedo = albedo.cwiseMax(0.0f).cwiseMin(0.98f);
+    const Eigen::Vector3f albedo = SurfaceAlbedo(scene, impl.textures, object, t, bu, bv, p, n);
     // After a diffuse bounce, glossy lobes are treated as diffuse: the paths diffuse -> glossy ->
     // small lamp are caustics that unidirectional tracing finds only by chance (fireflies).
     const float spec = diffuse_seen ? 0.0f : std::clamp(object.specular, 0.0f, 1.0f);
@@ -536,21 +539,7 @@ PathTracedView PathTracer::Render(const Eigen::Vector3d& eye,
     for (int x = 0; x < w; ++x) {
       // Pixel centre: depth, labels, instances (and the albedo for the denoiser).
       const Eigen::Vector3f centre = rays.Direction(x, y).cast<float>();
-      RTCRayHit rh;
-      rh.ray.org_x = eye_f.x();
-      rh.ray.org_y = eye_f.y();
-      rh.ray.org_z = eye_f.z();
-      rh.ray.dir_x = centre.x();
-      rh.ray.dir_y = centre.y();
-      rh.ray.dir_z = centre.z();
-      rh.ray.tnear = 0.0f;
-      rh.ray.tfar = kInf;
-      rh.ray.time = 0.0f;
-      rh.ray.mask = 0xFFFFFFFFu;
-      rh.ray.id = 0;
-      rh.ray.flags = 0;
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+      RTCRayHit rh = RayHit(eye_f, centre);
       rtcIntersect1(impl.rtc_scene, &context, &rh);
       if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
         const SceneObject& object = scene.objects()[scene.triangle_objects()[rh.hit.primID]];
@@ -582,24 +571,8 @@ PathTracedView PathTracer::Render(const Eigen::Vector3d& eye,
           const Eigen::Vector3f p = eye_f + rh.ray.tfar * centre;
           Eigen::Vector3f n(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
           n.normalize();
-          Eigen::Vector3f albedo;
-          if (object.texture) {
-            const auto& uvs = scene.vertex_uvs();
-            const auto& idx = scene.indices();
-            const uint32_t t = rh.hit.primID;
-            const float bu = rh.hit.u, bv = rh.hit.v, bw = 1.0f - bu - bv;
-            const uint32_t i0 = idx[3 * t], i1 = idx[3 * t + 1], i2 = idx[3 * t + 2];
-            albedo = SampleTexture(
-                         *object.texture, bw * uvs[2 * i0] + bu * uvs[2 * i1] + bv * uvs[2 * i2],
-                         bw * uvs[2 * i0 + 1] + bu * uvs[2 * i1 + 1] + bv * uvs[2 * i2 + 1])
-                         .cwiseProduct(object.tint);
-          } else if (object.flat) {
-            albedo = object.tint;
-          } else {
-            albedo = impl.textures.Albedo(object.material, p.cast<double>(), n.cast<double>())
-                         .cwiseProduct(object.tint);
-          }
-          albedo = albedo.cwiseMax(0.0f).cwiseMin(0.98f);
+          const Eigen::Vector3f albedo =
+              SurfaceAlbedo(scene, impl.textures, object, rh.hit.primID, rh.hit.u, rh.hit.v, p, n);
           if (object.specular < 0.5f) {
             for (int k = 0; k < 3; ++k) view.albedo.at(x, y, k) = albedo[k];
           }

@@ -6,6 +6,8 @@
 
 #include <cstdint>
 
+#include "eyelevel/util/error.h"
+
 namespace eyelevel {
 
 class Rng {
@@ -33,8 +35,9 @@ class Rng {
   // Uniform double in [lo, hi).
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
 
-  // Uniform integer in [lo, hi] (inclusive).
+  // Uniform integer in [lo, hi] (inclusive); lo <= hi.
   int UniformInt(int lo, int hi) {
+    EL_CHECK_LE(lo, hi);
     const uint64_t span = static_cast<uint64_t>(static_cast<int64_t>(hi) - lo) + 1;
     return lo + static_cast<int>(Next() % span);
   }

@@ -261,7 +261,7 @@ TEST_F(CliTest, ReducedBenchSetSynthesizesAndEvaluates) {
   std::ifstream json2(Path("r2") + "/report.json");
   const nlohmann::json report2 = nlohmann::json::parse(json2);
   const auto& ratios = report2.at("network_height_ratios");
-  EXPECT_EQ(ratios.size() + report2.at("floor_failures").get<size_t>(), 4u);
+  EXPECT_EQ(ratios.size() + report2.at("floor_failures").get<size_t>(), 3u);  // 3 families.
   for (const auto& r : ratios) EXPECT_GT(r.get<double>(), 0.0);
   const RunResult bad = RunEyelevel("eval " + Path("bench") + " --depth network -o " + Path("r3"));
   EXPECT_NE(bad.exit_code, 0);

@@ -91,8 +91,7 @@ EnvironmentMap::EnvironmentMap(const ImageF& linear_rgb, float scale, double yaw
   }
 }
 
-EnvironmentMap EnvironmentMap::Load(const std::filesystem::path& path, float scale, double yaw_rad,
-                                    int max_width) {
+ImageF EnvironmentMap::ReadImage(const std::filesystem::path& path, int max_width) {
   ColorImage image;
   try {
     image = ReadColor(path);
@@ -106,7 +105,12 @@ EnvironmentMap EnvironmentMap::Load(const std::filesystem::path& path, float sca
     throw Error("the HDRI " + path.string() + " is not a 2:1 RGB equirect image");
   }
   if (rgb.width() > max_width) rgb = ResizeEquirect(rgb, max_width, max_width / 2);
-  return EnvironmentMap(rgb, scale, yaw_rad, path.stem().string());
+  return rgb;
+}
+
+EnvironmentMap EnvironmentMap::Load(const std::filesystem::path& path, float scale, double yaw_rad,
+                                    int max_width) {
+  return EnvironmentMap(ReadImage(path, max_width), scale, yaw_rad, path.stem().string());
 }
 
 std::vector<std::filesystem::path> EnvironmentMap::DefaultFiles() {

@@ -32,6 +32,11 @@ class EnvironmentMap {
   static EnvironmentMap Load(const std::filesystem::path& path, float scale, double yaw_rad,
                              int max_width = 512);
 
+  // Reads an HDRI as linear RGB (EXR or Radiance HDR through image/io's ReadColor), checks that it
+  // is a 2:1 RGB image and downsamples it by area averaging to at most `max_width` pixels wide.
+  // Throws Error naming the file.
+  static ImageF ReadImage(const std::filesystem::path& path, int max_width = 512);
+
   // The world HDRIs of blender-data (sorted by name); empty when the package is missing.
   static std::vector<std::filesystem::path> DefaultFiles();
 

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "eyelevel/geometry/sphere.h"
+#include "eyelevel/synth/labels.h"
 #include "eyelevel/util/error.h"
 
 namespace eyelevel {
@@ -15,18 +16,7 @@ namespace {
 
 using Eigen::Vector3d;
 
-// DESIGN.md semantic classes.
-enum Label : uint8_t {
-  kFloor = 1,
-  kCeiling = 2,
-  kWall = 3,
-  kFurniture = 5,
-  kObject = 6,
-  kVegetation = 7,
-  kPerson = 8,
-  kVehicle = 9,
-  kStructure = 10,
-};
+using namespace synth_labels;  // NOLINT: the class names of DESIGN.md.
 
 // Axis-aligned footprints on the ground, to keep objects apart and off the camera.
 struct Footprint {

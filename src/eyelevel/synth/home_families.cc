@@ -14,6 +14,7 @@
 #include "eyelevel/geometry/sphere.h"
 #include "eyelevel/image/io.h"
 #include "eyelevel/image/resample.h"
+#include "eyelevel/synth/labels.h"
 #include "eyelevel/synth/random.h"
 #include "eyelevel/util/error.h"
 
@@ -24,17 +25,7 @@ using Eigen::Vector2d;
 using Eigen::Vector3d;
 using Eigen::Vector3f;
 
-enum Label : uint8_t {
-  kFloor = 1,
-  kCeiling = 2,
-  kWall = 3,
-  kFurniture = 5,
-  kObject = 6,
-  kVegetation = 7,
-  kPerson = 8,
-  kVehicle = 9,
-  kStructure = 10,
-};
+using namespace synth_labels;  // NOLINT: the class names of DESIGN.md.
 
 constexpr double kCell = 0.5;        // Floor-plan cell, metres.
 constexpr double kWallInset = 0.06;  // Half the thickness of a wall.
@@ -962,19 +953,7 @@ SceneAssets SceneAssets::Load(const std::vector<std::filesystem::path>& catalogu
     throw Error("no environment HDRI found (install blender-data: scripts/setup-deps.sh)");
   }
   for (const auto& file : hdri_files) {
-    ColorImage image;
-    try {
-      image = ReadColor(file);
-    } catch (const Error& e) {
-      throw Error("cannot read the HDRI " + file.string() + ": " + e.what());
-    }
-    ImageF rgb = image.encoding == ColorEncoding::kLinear
-                     ? image.rgb
-                     : ConvertEncoding(image, ColorEncoding::kLinear).rgb;
-    if (rgb.channels() != 3 || rgb.width() != 2 * rgb.height()) {
-      throw Error("the HDRI " + file.string() + " is not a 2:1 RGB equirect image");
-    }
-    if (rgb.width() > 512) rgb = ResizeEquirect(rgb, 512, 256);
+    ImageF rgb = EnvironmentMap::ReadImage(file, 512);
     // Mean of the upper hemisphere (solid-angle weighted), for normalising.
     double sum = 0.0, weight = 0.0;
     for (int y = 0; y < rgb.height() / 2; ++y) {

@@ -9,6 +9,7 @@
 
 #include "eyelevel/geometry/sphere.h"
 #include "eyelevel/image/io.h"
+#include "eyelevel/synth/labels.h"
 #include "eyelevel/synth/tracer_impl.h"
 #include "eyelevel/util/error.h"
 #include "eyelevel/util/threads.h"
@@ -18,7 +19,7 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kInvPi = 0.318309886f;
-constexpr uint8_t kSkyLabel = 4;
+constexpr uint8_t kSkyLabel = synth_labels::kSky;
 constexpr int kMaxPassThrough = 8;  // Glass and window panes one path may cross.
 
 float Luminance(const Eigen::Vector3f& c) {

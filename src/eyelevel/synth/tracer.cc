@@ -11,6 +11,7 @@
 
 #include "eyelevel/geometry/sphere.h"
 #include "eyelevel/image/io.h"
+#include "eyelevel/synth/labels.h"
 #include "eyelevel/synth/tracer_impl.h"
 #include "eyelevel/util/threads.h"
 
@@ -19,7 +20,7 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kTile = 4;  // 4 x 4 pixels = one 16-wide packet.
-constexpr uint8_t kSkyLabel = 4;
+constexpr uint8_t kSkyLabel = synth_labels::kSky;
 
 // Deterministic hash of integers to [0, 1): the jitter and occlusion directions depend only on
 // the pixel, the sample and the purpose, never on threads or call order.

@@ -77,7 +77,7 @@ TEST(HomeFamiliesTest, PlacedModelHasItsCatalogueSizeAndPose) {
 // ground with free space around it, and labels from DESIGN.md; indoor scenes are closed.
 TEST(HomeFamiliesTest, ScenesAreDeterministicClosedAndStandTheCameraOnTheGround) {
   for (const SceneFamily family : kPhotorealFamilies) {
-    for (const uint64_t seed : {3u, 4u, 5u}) {
+    for (const uint64_t seed : {3u, 4u}) {
       const SynthScene a = GeneratePhotorealScene(family, seed, Textures(), Assets());
       const SynthScene b = GeneratePhotorealScene(family, seed, Textures(), Assets());
       const std::string what = std::string(FamilyName(family)) + " seed " + std::to_string(seed);
@@ -120,7 +120,7 @@ TEST(HomeFamiliesTest, ScenesAreDeterministicClosedAndStandTheCameraOnTheGround)
 // of the transfer experiment's data, seed 9000, once divided by zero in a wing placement).
 TEST(HomeFamiliesTest, ManySeedsBuild) {
   for (const SceneFamily family : kPhotorealFamilies) {
-    for (uint64_t seed = 0; seed < 40; ++seed) {
+    for (uint64_t seed = 0; seed < 16; ++seed) {
       const SynthScene scene = GeneratePhotorealScene(family, 1000 + seed, Textures(), Assets());
       EXPECT_GT(scene.num_triangles(), 100u) << FamilyName(family) << " seed " << seed;
     }

@@ -298,7 +298,8 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
       throw Error(options.input.string() + ": panorama is " + SizeText(w, h) +
                   ", not 2:1 (an equirectangular 360 image is twice as wide as it is high)");
     }
-    const std::shared_ptr<const DepthNetwork> network = LoadDepthNetwork({}, options.models_dir);
+    const std::shared_ptr<const DepthNetwork> network =
+        LoadDepthNetwork(options.depth_weights, options.models_dir);
     DepthEstimateOptions estimate;
     estimate.capture_height_m = options.capture_height_m;
     DepthEstimate e = EstimateDepth(NetworkInput(estimated.color), *network, estimate);
@@ -315,6 +316,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     estimated_floor = e.floor;
     estimated.depth = std::move(e.depth);
     estimated.labels = std::move(e.labels);
+    estimated.boundary = std::move(e.boundary);
     if (!options.estimated_depth_out.empty()) {
       WriteDepth(options.estimated_depth_out, estimated.depth);
       report.written.push_back(options.estimated_depth_out);
@@ -344,6 +346,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     inputs.color.rgb = RotateEquirect(inputs.color.rgb, *leveling);
     inputs.depth = RotateEquirectDepth(inputs.depth, *leveling);
     if (!inputs.labels.empty()) inputs.labels = RotateEquirectLabels(inputs.labels, *leveling);
+    if (!inputs.boundary.empty()) inputs.boundary = RotateEquirect(inputs.boundary, *leveling);
   }
 
   AdaptedView view;
@@ -367,7 +370,8 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     const Ldi ldi = [&] {
       ScopedTimer timer("build LDI (" + std::string(inpainter->name()) + ")");
       return BuildLdi(inputs.color, inputs.depth, inputs.labels.empty() ? nullptr : &inputs.labels,
-                      nullptr, *inpainter, build, &stats);
+                      nullptr, *inpainter, build, &stats,
+                      inputs.boundary.empty() ? nullptr : &inputs.boundary);
     }();
     spdlog::info("LDI: {} depth edges, {} inpainted regions, {} hidden samples in {} layers",
                  stats.edges, stats.regions, stats.inpainted_samples, ldi.num_layers());

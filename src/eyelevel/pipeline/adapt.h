@@ -36,6 +36,8 @@ struct AdaptOptions {
   std::filesystem::path labels;  // Optional semantic labels (uint8 PNG) guiding the LDI's edges.
   InpainterKind inpainter = InpainterKind::kLearned;  // How the LDI fills hidden regions.
   std::string models_dir;  // Folder of the networks' weights; empty = the shipped models/.
+  // Depth network weight file used when depth is estimated; empty = depth_net.pt in models_dir.
+  std::filesystem::path depth_weights;
   // Camera height above the floor: scales estimated depth so the fitted floor lies this far
   // below the eye (unused with a depth file, whose scale is taken as metric).
   std::optional<double> capture_height_m;
@@ -102,6 +104,7 @@ struct AdaptInputs {
   ColorImage color;
   DepthMap depth;   // Resampled to the colour size when needed.
   LabelMap labels;  // Empty unless a labels file was given (resampled by nearest neighbour).
+  ImageF boundary;  // Occlusion-boundary probabilities of the depth network v2 (else empty).
 };
 
 // Reads optional semantic labels for a panorama of size w x h (empty path = none); a 2:1 map of

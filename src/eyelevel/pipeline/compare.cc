@@ -1,29 +1,43 @@
 #include "eyelevel/pipeline/compare.h"
 
 #include <algorithm>
+#include <cstdint>
 
 #include "eyelevel/image/io.h"
 #include "eyelevel/metrics/image_metrics.h"
+#include "eyelevel/util/error.h"
 #include "eyelevel/util/fs.h"
 
 namespace eyelevel {
 
-namespace {
-
-// sRGB-encoded values clamped to [0,1], as a display shows them.
-ImageF DisplayValues(const std::filesystem::path& path) {
+ImageF ReadDisplayImage(const std::filesystem::path& path) {
   ImageF rgb = ConvertEncoding(ReadColor(path), ColorEncoding::kSrgb).rgb;
   for (float& v : rgb.values()) v = std::clamp(v, 0.0f, 1.0f);
   return rgb;
 }
 
-}  // namespace
+CompareResult CompareImages(const ImageF& a, const ImageF& b, MetricMask mask) {
+  EL_CHECK(a.SameShape(b));
+  CompareResult result;
+  result.pixels = a.num_pixels();
+  if (mask.mask) {
+    result.pixels = 0;
+    for (uint8_t m : mask.mask->values()) result.pixels += m != 0;
+  }
+  result.panorama = a.width() == 2 * a.height();
+  result.psnr_db = Psnr(a, b, mask);
+  if (result.panorama) result.ws_psnr_db = WsPsnr(a, b, mask);
+  SsimOptions ssim;
+  ssim.wrap_columns = result.panorama;
+  result.ssim = Ssim(a, b, mask, ssim);
+  return result;
+}
 
 CompareResult RunCompare(const CompareOptions& options) {
   CheckInputFile(options.a, "image");
   CheckInputFile(options.b, "reference image");
-  const ImageF a = DisplayValues(options.a);
-  const ImageF b = DisplayValues(options.b);
+  const ImageF a = ReadDisplayImage(options.a);
+  const ImageF b = ReadDisplayImage(options.b);
   if (a.width() != b.width() || a.height() != b.height()) {
     throw Error(options.a.string() + " is " + std::to_string(a.width()) + "x" +
                 std::to_string(a.height()) + " but " + options.b.string() + " is " +
@@ -31,8 +45,6 @@ CompareResult RunCompare(const CompareOptions& options) {
   }
   ImageU8 mask;
   MetricMask metric_mask;
-  CompareResult result;
-  result.pixels = a.num_pixels();
   if (!options.mask.empty()) {
     CheckInputFile(options.mask, "mask");
     mask = ReadMask(options.mask);
@@ -41,18 +53,13 @@ CompareResult RunCompare(const CompareOptions& options) {
                   std::to_string(mask.height()) + ", the images are " + std::to_string(a.width()) +
                   "x" + std::to_string(a.height()));
     }
-    result.pixels = 0;
-    for (uint8_t m : mask.values()) result.pixels += m != 0;
-    if (result.pixels == 0) throw Error(options.mask.string() + ": mask selects no pixel");
+    if (std::none_of(mask.values().begin(), mask.values().end(),
+                     [](uint8_t m) { return m != 0; })) {
+      throw Error(options.mask.string() + ": mask selects no pixel");
+    }
     metric_mask.mask = &mask;
   }
-  result.panorama = a.width() == 2 * a.height();
-  result.psnr_db = Psnr(a, b, metric_mask);
-  if (result.panorama) result.ws_psnr_db = WsPsnr(a, b, metric_mask);
-  SsimOptions ssim;
-  ssim.wrap_columns = result.panorama;
-  result.ssim = Ssim(a, b, metric_mask, ssim);
-  return result;
+  return CompareImages(a, b, metric_mask);
 }
 
 }  // namespace eyelevel

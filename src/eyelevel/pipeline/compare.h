@@ -1,8 +1,12 @@
 // `eyelevel compare`: image quality of one image against a reference (PSNR, WS-PSNR, SSIM).
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <optional>
+
+#include "eyelevel/image/image.h"
+#include "eyelevel/metrics/image_metrics.h"
 
 namespace eyelevel {
 
@@ -23,5 +27,14 @@ struct CompareResult {
 // Reads both images (converted to sRGB [0,1]) and scores a against b. Throws Error on missing
 // files, different sizes or an empty mask.
 CompareResult RunCompare(const CompareOptions& options);
+
+// The image at `path` as RunCompare scores it: sRGB values clamped to [0, 1], as a display shows
+// them. Throws Error when it cannot be read.
+ImageF ReadDisplayImage(const std::filesystem::path& path);
+
+// Scores `a` against `b` (same size, sRGB in [0, 1]) over the mask's pixels (all without one):
+// PSNR, WS-PSNR for 2:1 panoramas, SSIM (wrapping across the seam of 2:1 panoramas); `pixels`
+// counts the selected pixels. The sizes must match (checked).
+CompareResult CompareImages(const ImageF& a, const ImageF& b, MetricMask mask = {});
 
 }  // namespace eyelevel

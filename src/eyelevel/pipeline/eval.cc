@@ -11,6 +11,7 @@
 
 #include "eyelevel/depth/estimator.h"
 #include "eyelevel/image/io.h"
+#include "eyelevel/ldi/discontinuities.h"
 #include "eyelevel/metrics/image_metrics.h"
 #include "eyelevel/pipeline/methods.h"
 #include "eyelevel/synth/dataset.h"
@@ -22,9 +23,6 @@ namespace eyelevel {
 namespace fs = std::filesystem;
 
 namespace {
-
-// PSNR of identical images is infinite; cap it so means stay finite (and say so in the report).
-constexpr double kPsnrCapDb = 100.0;
 
 double Capped(double psnr) { return std::min(psnr, kPsnrCapDb); }
 
@@ -115,6 +113,23 @@ std::string FormatEvalMarkdown(const EvalResult& result, const EvalOptions& opti
       if (group != "all") depth_row(group, sums);
     }
     if (result.depth.count("all")) depth_row("**all**", result.depth.at("all"));
+    md << "\n**Depth edges** (the LDI's discontinuities, default options) of the estimate "
+          "against those of the true depth, labels and instances, matched within "
+       << kEdgeTolerancePx << " px:\n\n";
+    md << "| scenes | precision ↑ | recall ↑ | F1 ↑ | predicted px | true px |\n";
+    md << "|---|---|---|---|---|---|\n";
+    auto edge_row = [&](const std::string& label, const EdgeMatchSums& s) {
+      char line[256];
+      std::snprintf(line, sizeof(line), "| %s | %.3f | %.3f | %.3f | %llu | %llu |\n",
+                    label.c_str(), s.precision(), s.recall(), s.f1(),
+                    static_cast<unsigned long long>(s.predicted),
+                    static_cast<unsigned long long>(s.truth));
+      md << line;
+    };
+    for (const auto& [group, sums] : result.edges) {
+      if (group != "all") edge_row(group, sums);
+    }
+    if (result.edges.count("all")) edge_row("**all**", result.edges.at("all"));
     md << "\nDepth "
        << (options.floor_scale ? "scaled by the floor fit with each scene's true "
                                  "capture height"
@@ -221,6 +236,7 @@ EvalResult RunEval(const EvalOptions& options) {
     ImageU16 instances = fs::exists(capture_dir / "instances.png")
                              ? ReadInstances(capture_dir / "instances.png")
                              : ImageU16();
+    ImageF boundary;  // Network v2's occlusion-boundary map (estimated depth only).
     if (network) {
       // What a user of `adapt` without --depth gets: network depth and labels, no instances.
       DepthEstimateOptions estimate;
@@ -250,11 +266,26 @@ EvalResult RunEval(const EvalOptions& options) {
         // scale = true height / fitted height of the unscaled depth.
         result.network_height_ratios.push_back(1.0 / e.scale);
       }
+      // The depth edges the LDI would cut, from the estimate and from the truth.
+      const DiscontinuityOptions edge_options;
+      const auto edge_mask = [](const Discontinuities& disc) {
+        ImageU8 mask(disc.cuts.width(), disc.cuts.height(), 1);
+        for (size_t i = 0; i < mask.num_pixels(); ++i) mask.data()[i] = disc.cuts.data()[i] != 0;
+        return mask;
+      };
+      const EdgeMatchSums edges =
+          MatchEdges(edge_mask(FindDiscontinuities(e.depth, &e.labels, nullptr, edge_options,
+                                                   e.boundary.empty() ? nullptr : &e.boundary)),
+                     edge_mask(FindDiscontinuities(
+                         depth, &labels, instances.empty() ? nullptr : &instances, edge_options)),
+                     kEdgeTolerancePx);
       for (const std::string& group : {scene.family, std::string("all")}) {
         result.depth[group].Add(e.depth, depth);
+        result.edges[group].Add(edges);
       }
       depth = std::move(e.depth);
       labels = std::move(e.labels);
+      boundary = std::move(e.boundary);
       instances = ImageU16();
     }
     for (double shift : options.shifts_m) {
@@ -274,7 +305,7 @@ EvalResult RunEval(const EvalOptions& options) {
       size_t num_disoccluded = 0;
       for (uint8_t m : disoccluded.values()) num_disoccluded += m;
       const MetricMask mask{num_disoccluded > 0 ? &disoccluded : nullptr};
-      const MethodInput input{&rgb, &depth, &labels, &instances, shift};
+      const MethodInput input{&rgb, &depth, &labels, &instances, &boundary, shift};
       for (size_t m = 0; m < methods.size(); ++m) {
         ImageF out = methods[m](input);
         for (float& v : out.values()) v = std::clamp(v, 0.0f, 1.0f);
@@ -340,28 +371,39 @@ EvalResult RunEval(const EvalOptions& options) {
                                     {"delta2", m.delta2},     {"delta3", m.delta3},
                                     {"pixels", m.pixels}};
   }
+  for (const auto& [group, s] : result.edges) {
+    json["depth_edges"][group] = {
+        {"precision", s.precision()},  {"recall", s.recall()}, {"f1", s.f1()},
+        {"predicted_px", s.predicted}, {"true_px", s.truth},   {"tolerance_px", kEdgeTolerancePx}};
+  }
   if (!result.scale_errors.empty()) {
     json["floor_scale_errors"] = result.scale_errors;
     json["network_height_ratios"] = result.network_height_ratios;
     json["floor_failures"] = result.floor_failures;
   }
-  const std::string md = FormatEvalMarkdown(result, options);
-  for (const auto& [name, text] : {std::pair{std::string("report.json"), json.dump(2) + "\n"},
-                                   std::pair{std::string("report.md"), md}}) {
-    if (!fs::is_directory(options.output)) {
-      std::error_code ec;
-      fs::create_directories(options.output, ec);
-      if (!fs::is_directory(options.output)) {
-        throw Error(options.output.string() + ": cannot create the report folder");
-      }
-    }
-    WriteAtomically(options.output / name, [&](const fs::path& tmp) {
+  WriteReportFiles(options.output, {{"report.json", json.dump(2) + "\n"},
+                                    {"report.md", FormatEvalMarkdown(result, options)}});
+  return result;
+}
+
+void CreateReportFolder(const fs::path& folder) {
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) fs::create_directories(folder, ec);
+  if (!fs::is_directory(folder, ec)) {
+    throw Error(folder.string() + ": cannot create the report folder");
+  }
+}
+
+void WriteReportFiles(const fs::path& folder,
+                      const std::vector<std::pair<std::string, std::string>>& files) {
+  CreateReportFolder(folder);
+  for (const auto& [name, text] : files) {
+    WriteAtomically(folder / name, [&](const fs::path& tmp) {
       std::ofstream out(tmp, std::ios::binary);
       out << text;
-      if (!out) throw Error((options.output / name).string() + ": cannot write");
+      if (!out) throw Error((folder / name).string() + ": cannot write");
     });
   }
-  return result;
 }
 
 }  // namespace eyelevel

@@ -6,12 +6,21 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "eyelevel/metrics/depth_metrics.h"
+#include "eyelevel/metrics/edge_metrics.h"
 #include "eyelevel/metrics/flip.h"
 
 namespace eyelevel {
+
+// PSNR of identical images is infinite; every eval mode caps it at this many dB so means stay
+// finite (and says so in the report).
+inline constexpr double kPsnrCapDb = 100.0;
+
+// Distance within which a predicted depth edge pixel matches a true one.
+inline constexpr int kEdgeTolerancePx = 2;
 
 struct EvalOptions {
   std::filesystem::path dataset;                 // Folder written by `eyelevel synth`.
@@ -57,6 +66,9 @@ struct EvalResult {
   // Estimated depth only: errors of the depth given to the methods against the truth on the
   // capture views, per family and "all".
   std::map<std::string, DepthErrorSums> depth;
+  // Estimated depth only: the LDI's depth edges found in the estimate against those found in the
+  // truth, matched within kEdgeTolerancePx, per family and "all".
+  std::map<std::string, EdgeMatchSums> edges;
   // Estimated depth with floor_scale: |fitted scale / ideal scale - 1| per scene, where the ideal
   // scale is the median of truth / raw network depth over the valid pixels.
   std::vector<double> scale_errors;
@@ -73,5 +85,13 @@ EvalResult RunEval(const EvalOptions& options);
 
 // The Markdown report (exposed for tests).
 std::string FormatEvalMarkdown(const EvalResult& result, const EvalOptions& options);
+
+// Creates the report folder `folder` (and its parents) if missing; throws Error when it cannot.
+void CreateReportFolder(const std::filesystem::path& folder);
+
+// Writes each (file name, text) of `files` into `folder` atomically, creating the folder (and its
+// parents) if missing; the report writer of every eval mode. Throws Error when it cannot.
+void WriteReportFiles(const std::filesystem::path& folder,
+                      const std::vector<std::pair<std::string, std::string>>& files);
 
 }  // namespace eyelevel

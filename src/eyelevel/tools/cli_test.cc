@@ -675,5 +675,184 @@ TEST_F(CliTest, CompareHelpDocumentsDepthOptions) {
   }
 }
 
+// eval depth / eval pairs: data from outside the generator.
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << path;
+  if (!in) return {};
+  return nlohmann::json::parse(in);
+}
+
+TEST_F(CliTest, EvalDepthScoresTheNetworkOnTrueDepth) {
+  // The synthetic room with its true depth in metres, and the same depth as a relative 16-bit PNG.
+  const fs::path folder = Path("real");
+  fs::create_directory(folder);
+  fs::copy_file(kSynthRoom, folder / "room_rgb.png");
+  fs::copy_file(fs::path(kSynthRoom).parent_path() / "depth.exr", folder / "room_depth.exr");
+  fs::copy_file(kSynthRoom, folder / "rel_rgb.png");
+  const DepthMap truth = ReadDepth(folder / "room_depth.exr");
+  ImageU16 relative(truth.width(), truth.height(), 1);
+  for (size_t i = 0; i < truth.num_pixels(); ++i) {
+    const float v = truth.values()[i];
+    relative.values()[i] = std::isfinite(v) ? static_cast<uint16_t>(std::lround(v * 3000.0)) : 0;
+  }
+  WriteInstances(folder / "rel_depth_relative.png", relative);
+
+  const RunResult r =
+      RunEyelevel("eval depth " + folder.string() + " -o " + Path("report") +
+                  " --capture-height-m room=1.30 --capture-height-m rel_unused=1.0");
+  EXPECT_NE(r.exit_code, 0) << "a height for a panorama that is not there is an error";
+  EXPECT_NE(r.output.find("no panorama rel_unused"), std::string::npos) << r.output;
+  const RunResult ok = RunEyelevel("eval depth " + folder.string() + " -o " + Path("report") +
+                                   " --capture-height-m room=1.30");
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("| room | metric (m) | raw |"), std::string::npos) << ok.output;
+  EXPECT_NE(ok.output.find("| rel | relative units | raw (not meaningful) |"), std::string::npos)
+      << ok.output;
+  const nlohmann::json j = ReadJson(Path("report") + "/report.json");
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j["mode"], "depth");
+  ASSERT_EQ(j["panoramas"].size(), 2u);
+  for (const auto& p : j["panoramas"]) {
+    for (const char* field : {"name", "rgb", "depth", "estimate", "convention", "relative",
+                              "raw_meaningful", "rmse_units", "pixels", "scale", "median_truth",
+                              "median_estimate", "raw", "aligned", "floor"}) {
+      EXPECT_TRUE(p.contains(field)) << field << " in " << p.dump();
+    }
+    for (const char* row : {"raw", "aligned"}) {
+      for (const char* metric : {"abs_rel", "rmse", "rmse_log", "delta1", "delta2", "delta3"}) {
+        EXPECT_TRUE(p[row][metric].is_number()) << row << "." << metric;
+      }
+      const double d1 = p[row]["delta1"].get<double>();
+      EXPECT_GE(d1, 0.0) << row;
+      EXPECT_LE(d1, 1.0) << row;
+      EXPECT_LE(d1, p[row]["delta2"].get<double>()) << row;
+    }
+    EXPECT_GT(p["pixels"].get<int>(), 512 * 256 / 2);
+  }
+  // Sorted by name: rel (relative, no camera height applies), then room (metric, 1.30 m).
+  const auto& rel = j["panoramas"][0];
+  const auto& room = j["panoramas"][1];
+  EXPECT_EQ(rel["name"], "rel");
+  EXPECT_TRUE(rel["relative"].get<bool>());
+  EXPECT_FALSE(rel["raw_meaningful"].get<bool>());
+  EXPECT_TRUE(rel["floor"].is_null());
+  EXPECT_EQ(room["convention"], "m");
+  EXPECT_TRUE(room["raw_meaningful"].get<bool>());
+  // The same estimate against the same truth, once in relative units: the aligned rows agree.
+  EXPECT_NEAR(rel["aligned"]["delta1"].get<double>(), room["aligned"]["delta1"].get<double>(),
+              0.01);
+  EXPECT_NEAR(rel["scale"].get<double>(), 3000.0 * room["scale"].get<double>(),
+              30.0 * room["scale"].get<double>());
+  ASSERT_TRUE(room["floor"].is_object());
+  EXPECT_EQ(room["floor"]["capture_height_m"].get<double>(), 1.30);
+  if (room["floor"]["failure"].is_null()) {
+    EXPECT_GE(room["floor"]["scale_error"].get<double>(), 0.0);
+    EXPECT_LT(room["floor"]["scale_error"].get<double>(), 1.0);
+  }
+  EXPECT_TRUE(j["mean"]["aligned"].is_object());
+  const DepthMap estimate = ReadDepth(Path("report") + "/room_est_depth.exr");
+  EXPECT_EQ(estimate.width(), 512);
+  EXPECT_EQ(estimate.height(), 256);
+  std::ifstream md(Path("report") + "/report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), {});
+  EXPECT_NE(text.find("Floor-fit scale"), std::string::npos) << text;
+  EXPECT_NE(text.find("| **mean** |"), std::string::npos) << text;
+}
+
+TEST_F(CliTest, EvalDepthAndPairsBadInputs) {
+  const auto expect_error = [&](const std::string& args, const std::string& message, int code) {
+    const RunResult r = RunEyelevel(args);
+    EXPECT_EQ(r.exit_code, code) << args << ": " << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << ": " << r.output;
+    EXPECT_EQ(CountLines(r.output), 1) << args << ": " << r.output;
+  };
+  const fs::path folder = Path("in");
+  fs::create_directory(folder);
+  const std::string out = " -o " + Path("out");
+  expect_error("eval depth " + folder.string() + out, "no panorama with true depth", 1);
+  expect_error("eval pairs " + folder.string() + out, "no two-height pair", 1);
+  expect_error("eval depth " + Path("missing") + out, "does not exist", 1);
+  fs::copy_file(Path("pano.png"), folder / "a_rgb.png");
+  expect_error("eval depth " + folder.string() + out, "no depth map beside it", 1);
+  WriteInstances(folder / "a_depth.png", ImageU16(128, 64, 1, 1500));
+  expect_error("eval depth " + folder.string() + out, "unknown units", 1);
+  fs::rename(folder / "a_depth.png", folder / "a_depth_cm.png");
+  expect_error("eval depth " + folder.string() + out, "unknown depth unit suffix", 1);
+  fs::rename(folder / "a_depth_cm.png", folder / "a_depth_mm.png");
+  WriteInstances(folder / "a_depth_mm.png", ImageU16(64, 64, 1, 1500));
+  expect_error("eval depth " + folder.string() + out, "different aspect ratios", 1);
+  fs::copy_file(Path("pano.png"), folder / "b_top.png");
+  expect_error("eval pairs " + folder.string() + out, "no b_bottom image", 1);
+  // Usage errors: the data set of plain eval is still required, and eval DATASET's options do not
+  // apply to the subcommands.
+  expect_error("eval" + out, "dataset is required", 2);
+  expect_error("eval depth " + folder.string() + out + " --methods ldi",
+               "--methods is an option of eval DATASET", 2);
+  expect_error("eval depth " + folder.string() + out + " --units furlong", "--units", 2);
+  expect_error("eval pairs " + folder.string() + out + " --max-row-shift -1", "--max-row-shift", 2);
+  EXPECT_FALSE(fs::exists(Path("out")));
+}
+
+TEST_F(CliTest, EvalPairsScoresEveryMethod) {
+  // The analytic room from 1.4 m (top) and 1.2 m (bottom).
+  const fs::path folder = Path("pairs");
+  fs::create_directory(folder);
+  const AnalyticRoom room;
+  for (const auto& [name, height] : {std::pair{"room_top.png", 1.4}, {"room_bottom.png", 1.2}}) {
+    ImageF rgb;
+    room.Render(Eigen::Vector3d(0.3, height, 0.4), 128, 64, &rgb, nullptr, nullptr);
+    WriteColor(folder / name, {rgb, ColorEncoding::kSrgb});
+  }
+  const RunResult r =
+      RunEyelevel("eval pairs " + folder.string() + " -o " + Path("report") + " --max-row-shift 8");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("| room | row-shift |"), std::string::npos) << r.output;
+  const nlohmann::json j = ReadJson(Path("report") + "/report.json");
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j["mode"], "pairs");
+  EXPECT_DOUBLE_EQ(j["shift_m"].get<double>(), -0.2);
+  ASSERT_EQ(j["pairs"].size(), 1u);
+  const auto& pair = j["pairs"][0];
+  const int shift = pair["row_shift"].get<int>();
+  EXPECT_LE(std::abs(shift), 8);
+  for (const char* method : {"identity", "row-shift", "parallax", "ldi"}) {
+    for (const char* metric : {"psnr_db", "ssim", "ws_psnr_db"}) {
+      EXPECT_TRUE(pair["scores"][method][metric].is_number()) << method << "." << metric;
+    }
+    EXPECT_TRUE(j["mean"][method].is_object()) << method;
+  }
+  // The oracle shift is chosen by PSNR, and shift 0 is the identity.
+  EXPECT_GE(pair["scores"]["row-shift"]["psnr_db"].get<double>(),
+            pair["scores"]["identity"]["psnr_db"].get<double>());
+  for (const char* f : {"room_ldi.png", "room_parallax.png", "report.md"}) {
+    EXPECT_TRUE(fs::exists(Path("report") + "/" + f)) << f;
+  }
+  std::ifstream md(Path("report") + "/report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), {});
+  EXPECT_NE(text.find("ldi − parallax"), std::string::npos) << text;
+  EXPECT_NE(text.find("ldi − row-shift"), std::string::npos) << text;
+}
+
+TEST_F(CliTest, EvalSubcommandHelpDocumentsEveryOption) {
+  const RunResult depth = RunEyelevel("eval depth --help");
+  EXPECT_EQ(depth.exit_code, 0);
+  for (const char* text : {"--output", "--weights", "--units", "--max-depth", "--capture-height-m",
+                           "matterport", "stanford", "relative", "NAME=H", "median"}) {
+    EXPECT_NE(depth.output.find(text), std::string::npos) << text << " in " << depth.output;
+  }
+  const RunResult pairs = RunEyelevel("eval pairs --help");
+  EXPECT_EQ(pairs.exit_code, 0);
+  for (const char* text : {"--output", "--shift-m", "--weights", "--max-row-shift",
+                           "--capture-height-m", "row-shift", "oracle", "edge row"}) {
+    EXPECT_NE(pairs.output.find(text), std::string::npos) << text << " in " << pairs.output;
+  }
+  const RunResult eval = RunEyelevel("eval --help");
+  for (const char* text : {"depth", "pairs", "./depth"}) {
+    EXPECT_NE(eval.output.find(text), std::string::npos) << text << " in " << eval.output;
+  }
+}
+
 }  // namespace
 }  // namespace eyelevel

@@ -14,6 +14,7 @@
 #include "eyelevel/image/io.h"
 #include "eyelevel/metrics/depth_compare.h"
 #include "eyelevel/pipeline/compare.h"
+#include "eyelevel/pipeline/eval_external.h"
 #include "eyelevel/tools/commands.h"
 #include "eyelevel/util/error.h"
 #include "eyelevel/util/fs.h"
@@ -46,32 +47,12 @@ std::string SizeText(const DepthMap& depth) {
   return std::to_string(depth.width()) + "x" + std::to_string(depth.height());
 }
 
-// Reads a depth map for `compare --depth`: `units` is an io.h DepthUnits name or "relative".
+// Reads a depth map for `compare --depth`: `units` is a DepthConvention name (eval_external.h).
 DepthMap ReadCompareDepth(const std::filesystem::path& path, const std::string& role,
                           const std::string& units) {
-  CheckInputFile(path, role);
-  DepthReadOptions read;
-  if (units == kRelativeUnits) {
-    read.scale = 1.0;
-  } else {
-    read.units = ParseDepthUnits(units);
-  }
-  try {
-    return ReadDepth(path, read);
-  } catch (const OutOfMemoryError&) {
-    throw;
-  } catch (const Error& e) {
-    // ReadDepth asks 8-bit files for a --depth-scale, which compare does not have.
-    if (std::string(e.what()).find("8-bit depth maps") == std::string::npos) throw;
-    throw Error(path.string() + ": " + role +
-                " is an 8-bit image, not a depth map (compare --depth reads float EXR/TIFF or "
-                "16-bit PNG/TIFF depth)");
-  }
-}
-
-nlohmann::json MetricsJson(const DepthMetrics& m) {
-  return {{"abs_rel", m.abs_rel}, {"rmse", m.rmse},     {"rmse_log", m.rmse_log},
-          {"delta1", m.delta1},   {"delta2", m.delta2}, {"delta3", m.delta3}};
+  const std::optional<DepthConvention> convention = ParseDepthConvention(units);
+  if (!convention) throw Error("unknown depth units \"" + units + "\"");
+  return ReadDepthFile(path, convention, role).depth;
 }
 
 void PrintMetricsRow(const char* name, const DepthMetrics& m, const char* note) {
@@ -131,8 +112,8 @@ void RunDepthCompare(const CompareArgs& args) {
                           {"median_b", c->median_b},
                           {"max_b", c->max_b},
                           {"scale", c->scale},
-                          {"raw", MetricsJson(c->raw)},
-                          {"aligned", MetricsJson(c->aligned)}};
+                          {"raw", DepthMetricsJson(c->raw)},
+                          {"aligned", DepthMetricsJson(c->aligned)}};
     if (!o.mask.empty()) out["mask"] = o.mask.string();
     std::printf("%s\n", out.dump(2).c_str());
     return;
@@ -203,10 +184,11 @@ void RegisterCompareCommand(CLI::App& app) {
       cmd->add_flag("--depth", args->depth,
                     "Compare depth maps instead of images: A (under test) against B (reference)");
   const std::string units_help =
-      " depth units: mm (1 mm per unit, 0 invalid; default), stanford (1/512 m, 65535 invalid) "
-      "or m for 16-bit files (float files are metres); relative: depth known only up to scale, "
-      "the file's values taken as they are (only the median-aligned metrics are meaningful)";
-  const auto units = CLI::IsMember({"mm", "stanford", "m", kRelativeUnits});
+      " depth units: mm (1 mm per unit, 0 invalid; default), stanford (1/512 m, 0 and 65535 "
+      "invalid), matterport (1/4000 m, 0 invalid) or m for 16-bit files (float files are "
+      "metres); relative: depth known only up to scale, the file's values taken as they are "
+      "(only the median-aligned metrics are meaningful)";
+  const auto units = CLI::IsMember({"mm", "stanford", "matterport", "m", kRelativeUnits});
   cmd->add_option("--units-a", args->units_a, "A's" + units_help)->check(units)->needs(depth);
   cmd->add_option("--units-b", args->units_b, "B's" + units_help)->check(units)->needs(depth);
   cmd->add_option("--max-depth", args->max_depth,

@@ -7,7 +7,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(EXIV2 REQUIRED IMPORTED_TARGET exiv2)
 
 eyelevel_module(depth
-  SOURCES estimator.cc floor_fit.cc level.cc pano_pose.cc
+  SOURCES boundary_snap.cc estimator.cc floor_fit.cc level.cc pano_pose.cc
   DEPS eyelevel_geometry eyelevel_image eyelevel_nn PkgConfig::EXIV2
-  TESTS estimator_test.cc floor_fit_test.cc level_test.cc pano_pose_test.cc
+  TESTS boundary_snap_test.cc estimator_test.cc floor_fit_test.cc level_test.cc pano_pose_test.cc
   TEST_DEPS eyelevel_synth nlohmann_json::nlohmann_json)

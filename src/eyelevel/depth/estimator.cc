@@ -68,8 +68,11 @@ DepthEstimate EstimateDepth(const ImageF& srgb, const DepthNetwork& network,
   const ImageF small = srgb.width() == w ? srgb : ResizeEquirect(srgb, w, h);
   DepthMap depth_low(w, h, 1);
   LabelMap labels_low(w, h, 1);
+  ImageF boundary_low;
+  if (network.has_boundary()) boundary_low = ImageF(w, h, 1);
   const auto t0 = std::chrono::steady_clock::now();
-  network.Run(small.data(), depth_low.data(), labels_low.data());
+  network.Run(small.data(), depth_low.data(), labels_low.data(),
+              boundary_low.empty() ? nullptr : boundary_low.data());
   DepthEstimate out;
   out.network_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -77,6 +80,13 @@ DepthEstimate EstimateDepth(const ImageF& srgb, const DepthNetwork& network,
   for (size_t i = 0; i < depth_low.num_pixels(); ++i) {
     if (labels_low.data()[i] == kSkyLabel)
       depth_low.data()[i] = std::numeric_limits<float>::infinity();
+  }
+
+  if (!boundary_low.empty() && options.snap_boundaries) {
+    timer.emplace("estimate: boundary snap");
+    depth_low = SnapDepthToBoundaries(depth_low, boundary_low, small, options.snap, &out.snap);
+    spdlog::debug("estimate: {} boundary pixels, {} snapped to one side ({} by the colour edge)",
+                  out.snap.band_pixels, out.snap.snapped_pixels, out.snap.color_decided);
   }
 
   timer.emplace("estimate: metric scale");
@@ -95,6 +105,10 @@ DepthEstimate EstimateDepth(const ImageF& srgb, const DepthNetwork& network,
   }
 
   timer.emplace("estimate: upsample");
+  if (!boundary_low.empty()) {
+    out.boundary = srgb.width() == w ? boundary_low
+                                     : ResizeEquirect(boundary_low, srgb.width(), srgb.height());
+  }
   if (srgb.width() == w) {
     out.depth = std::move(depth_low);
     out.labels = std::move(labels_low);

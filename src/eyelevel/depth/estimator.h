@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "eyelevel/depth/boundary_snap.h"
 #include "eyelevel/depth/floor_fit.h"
 #include "eyelevel/image/guided_upsample.h"
 #include "eyelevel/image/image.h"
@@ -22,6 +23,10 @@ struct DepthEstimateOptions {
   // metric output is used as it is.
   std::optional<double> capture_height_m;
   GuidedUpsampleOptions upsample;
+  // With a network that has the occlusion-boundary head (v2): turn its blurred depth edges into
+  // steps on the image's edges at the network's resolution, before upsampling (boundary_snap.h).
+  bool snap_boundaries = true;
+  BoundarySnapOptions snap;
   // Network depth is noisier than a depth sensor's: the floor fit accepts points within 5% of
   // the camera height of the plane (2% for sensor depth) and needs 30% of them on it (50%).
   FloorFitOptions floor = [] {
@@ -35,6 +40,10 @@ struct DepthEstimateOptions {
 struct DepthEstimate {
   DepthMap depth;   // Radial metres at the input's size (+inf where the network saw sky).
   LabelMap labels;  // DESIGN.md classes at the input's size.
+  // Occlusion-boundary probabilities at the input's size (bilinear), for the LDI's edge test;
+  // empty when the network has no boundary head.
+  ImageF boundary;
+  BoundarySnapStats snap;         // What the boundary snapping did (zeros without it).
   std::optional<FloorFit> floor;  // Fitted to the network-resolution depth (before scaling).
   double scale = 1.0;             // Applied to the network's depth (1 without a capture height).
   std::string scale_source;       // "floor fit" or "network (unscaled)", for the log.

@@ -233,7 +233,7 @@ void LdiBuildOptions::Check() const {
 
 Ldi BuildLdi(const ColorImage& color, const DepthMap& depth, const LabelMap* labels,
              const ImageU16* instances, const Inpainter& inpainter, const LdiBuildOptions& options,
-             LdiBuildStats* stats) {
+             LdiBuildStats* stats, const ImageF* boundary) {
   options.Check();
   EL_CHECK_EQ(color.rgb.channels(), 3);
   EL_CHECK_EQ(color.rgb.width(), depth.width());
@@ -246,7 +246,7 @@ Ldi BuildLdi(const ColorImage& color, const DepthMap& depth, const LabelMap* lab
   // Find the depth edges; the LDI takes the sharpened depth so geometry and edges agree.
   auto t0 = std::chrono::steady_clock::now();
   const Discontinuities disc =
-      FindDiscontinuities(depth, labels, instances, options.discontinuities);
+      FindDiscontinuities(depth, labels, instances, options.discontinuities, boundary);
   const LabelMap no_labels;
   Ldi ldi = Ldi::FromImage(color.rgb, color.encoding, disc.depth,
                            labels && !labels->empty() ? *labels : no_labels);

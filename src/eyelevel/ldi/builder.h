@@ -50,10 +50,11 @@ struct LdiBuildStats {
 };
 
 // Builds the LDI of `color` (3 channels) with radial `depth` (metres, NaN / inf = sky).
-// `labels` and `instances` guide the edge test and may be null. Deterministic for a
+// `labels`, `instances` and `boundary` (the depth network's occlusion-boundary probabilities,
+// see FindDiscontinuities) guide the edge test and may be null. Deterministic for a
 // deterministic inpainter.
 Ldi BuildLdi(const ColorImage& color, const DepthMap& depth, const LabelMap* labels,
              const ImageU16* instances, const Inpainter& inpainter, const LdiBuildOptions& options,
-             LdiBuildStats* stats = nullptr);
+             LdiBuildStats* stats = nullptr, const ImageF* boundary = nullptr);
 
 }  // namespace eyelevel

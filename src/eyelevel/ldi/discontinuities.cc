@@ -232,6 +232,11 @@ void DiscontinuityOptions::Check() const {
     throw Error("discontinuity option min_disparity_jump must be in [0, 1), got " +
                 std::to_string(min_disparity_jump));
   }
+  CheckFinite(boundary_threshold, "boundary_threshold");
+  if (boundary_threshold <= 0.0 || boundary_threshold > 1.0) {
+    throw Error("discontinuity option boundary_threshold must be in (0, 1], got " +
+                std::to_string(boundary_threshold));
+  }
   CheckFinite(unguided_disparity_jump, "unguided_disparity_jump");
   if (unguided_disparity_jump < 0.0 || unguided_disparity_jump >= 1.0) {
     throw Error("discontinuity option unguided_disparity_jump must be in [0, 1), got " +
@@ -311,8 +316,8 @@ DepthMap BilateralMedian(const DepthMap& depth, int radius, double range) {
 }
 
 Discontinuities FindDiscontinuities(const DepthMap& depth, const LabelMap* labels,
-                                    const ImageU16* instances,
-                                    const DiscontinuityOptions& options) {
+                                    const ImageU16* instances, const DiscontinuityOptions& options,
+                                    const ImageF* boundary) {
   options.Check();
   if (depth.empty()) throw Error("discontinuities: depth map is empty");
   if (depth.channels() != 1) {
@@ -338,6 +343,12 @@ Discontinuities FindDiscontinuities(const DepthMap& depth, const LabelMap* label
     throw Error("discontinuities: instance map is " + size_text(*instances) + " but depth is " +
                 size_text(depth));
   }
+  const bool have_boundary = boundary != nullptr && !boundary->empty();
+  if (have_boundary &&
+      (boundary->width() != w || boundary->height() != h || boundary->channels() != 1)) {
+    throw Error("discontinuities: boundary map is " + size_text(*boundary) + " but depth is " +
+                size_text(depth));
+  }
   for (const float d : depth.values()) {
     if (std::isfinite(d) && !(d > 0.0f)) {
       throw Error("discontinuities: depth has a non-positive finite value " + std::to_string(d) +
@@ -348,6 +359,8 @@ Discontinuities FindDiscontinuities(const DepthMap& depth, const LabelMap* label
   const bool semantic = options.use_semantics && have_labels;
   const uint8_t* label_data = semantic ? labels->data() : nullptr;
   const uint16_t* instance_data = semantic && have_instances ? instances->data() : nullptr;
+  const float* boundary_data = semantic && have_boundary ? boundary->data() : nullptr;
+  const float boundary_threshold = static_cast<float>(options.boundary_threshold);
 
   Discontinuities result;
   // Sharpen depth (bilateral median keeps steps, removes spikes).
@@ -391,7 +404,9 @@ Discontinuities FindDiscontinuities(const DepthMap& depth, const LabelMap* label
           return pq == 0.0f || unguided.IsForegroundJump(pp, pq) ||
                  (test.IsForegroundJump(pp, pq) &&
                   (label_data == nullptr || label_data[p] != label_data[q] ||
-                   (instance_data != nullptr && instance_data[p] != instance_data[q])));
+                   (instance_data != nullptr && instance_data[p] != instance_data[q]) ||
+                   (boundary_data != nullptr && (boundary_data[p] >= boundary_threshold ||
+                                                 boundary_data[q] >= boundary_threshold))));
         };
         for (int x = 0; x < w; ++x) {
           const int32_t p = row_start + x;

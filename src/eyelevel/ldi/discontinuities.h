@@ -44,6 +44,10 @@ struct DiscontinuityOptions {
   // When labels are given, a jump is cut only if the class (or instance, when given) changes.
   // Depth-only fallback when false or when no labels are given.
   bool use_semantics = true;
+  // With a boundary map (the depth network's occlusion-boundary head): a jump also passes the
+  // semantic test where either pixel's boundary probability is at least this, so an occlusion
+  // between two things of one class (a chair before a table) is cut when the network saw it.
+  double boundary_threshold = 0.5;
 
   // Throws Error on out-of-range values.
   void Check() const;
@@ -69,10 +73,12 @@ struct Discontinuities {
 
 // Finds the discontinuities of `depth` (radial metres; NaN / inf = sky). A finite pixel next to
 // sky is always a discontinuity with the sky as its background (no semantic test). `labels`
-// (DESIGN.md classes) and `instances` may be null or empty; when given they must have the depth's
-// size. Deterministic.
+// (DESIGN.md classes), `instances` and `boundary` (occlusion-boundary probabilities in [0, 1])
+// may be null or empty; when given they must have the depth's size. The boundary map only
+// matters with labels and use_semantics (it widens the semantic test). Deterministic.
 Discontinuities FindDiscontinuities(const DepthMap& depth, const LabelMap* labels,
-                                    const ImageU16* instances, const DiscontinuityOptions& options);
+                                    const ImageU16* instances, const DiscontinuityOptions& options,
+                                    const ImageF* boundary = nullptr);
 
 // The bilateral median filter used above: each finite pixel becomes the median of the finite
 // pixels within `radius` (wrapping horizontally) whose depth is within `range` (relative) of it.

@@ -309,6 +309,28 @@ TEST(DiscontinuitiesTest, SemanticsGateDepthJumps) {
   EXPECT_TRUE(FindDiscontinuities(depth, &same, &one_instance, semantic).edges.empty());
 }
 
+TEST(DiscontinuitiesTest, TheBoundaryHeadPassesTheSemanticTestWhereItFires) {
+  const int w = 64, h = 32;
+  DepthMap depth(w, h, 1, 5.0f);
+  FillRect(depth, 20, 29, 10, 17, 2.0f);
+  const LabelMap same(w, h, 1, 3);
+  const DiscontinuityOptions semantic;
+  // A boundary band one pixel wide on each side of the box's border: the same-class jump is cut.
+  ImageF boundary(w, h, 1, 0.1f);
+  for (const int32_t p : RectBorder(w, 20, 29, 10, 17)) boundary.data()[p] = 0.8f;
+  const Discontinuities disc = FindDiscontinuities(depth, &same, nullptr, semantic, &boundary);
+  ASSERT_EQ(disc.edges.size(), 1u);
+  EXPECT_EQ(disc.edges[0].pixels, RectBorder(w, 20, 29, 10, 17));
+  // Below the threshold, or without labels to guide (depth only anyway), nothing changes.
+  const ImageF quiet(w, h, 1, 0.4f);
+  EXPECT_TRUE(FindDiscontinuities(depth, &same, nullptr, semantic, &quiet).edges.empty());
+  // The boundary map never invents a jump: a flat depth stays uncut.
+  const DepthMap flat(w, h, 1, 5.0f);
+  EXPECT_TRUE(FindDiscontinuities(flat, &same, nullptr, semantic, &boundary).edges.empty());
+  const ImageF small(w / 2, h, 1);
+  EXPECT_THROW(FindDiscontinuities(depth, &same, nullptr, semantic, &small), Error);
+}
+
 TEST(DiscontinuitiesTest, SmoothSlantedSurfacesHaveNoEdges) {
   const int w = 64, h = 32;
   DepthMap depth(w, h, 1);

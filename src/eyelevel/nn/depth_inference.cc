@@ -30,8 +30,9 @@ std::string DepthNetwork::branches() const {
   return nn::DepthBranchesName(impl_->net->config().branches);
 }
 int64_t DepthNetwork::num_parameters() const { return nn::CountParameters(*impl_->net); }
+bool DepthNetwork::has_boundary() const { return impl_->net->config().boundary; }
 
-void DepthNetwork::Run(const float* rgb, float* depth_m, uint8_t* labels) const {
+void DepthNetwork::Run(const float* rgb, float* depth_m, uint8_t* labels, float* boundary) const {
   torch::InferenceMode guard;
   const int64_t h = input_height(), w = input_width();
   // HWC interleaved -> 1 x 3 x H x W.
@@ -43,6 +44,10 @@ void DepthNetwork::Run(const float* rgb, float* depth_m, uint8_t* labels) const 
   std::memcpy(depth_m, depth.data_ptr<float>(), sizeof(float) * static_cast<size_t>(h * w));
   const torch::Tensor classes = out.labels.argmax(1).to(torch::kUInt8).contiguous();
   std::memcpy(labels, classes.data_ptr<uint8_t>(), static_cast<size_t>(h * w));
+  if (boundary != nullptr && out.boundary.defined()) {
+    const torch::Tensor p = torch::sigmoid(out.boundary).contiguous();
+    std::memcpy(boundary, p.data_ptr<float>(), sizeof(float) * static_cast<size_t>(h * w));
+  }
 }
 
 }  // namespace eyelevel

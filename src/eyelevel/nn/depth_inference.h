@@ -29,10 +29,14 @@ class DepthNetwork {
   int num_classes() const;
   std::string branches() const;  // both | equirect | cubemap
   int64_t num_parameters() const;
+  // Whether the network has the occlusion-boundary head (network v2).
+  bool has_boundary() const;
 
   // rgb: input_height() x input_width() x 3 interleaved sRGB in [0, 1]. Writes the radial depth
-  // in metres (input_height() x input_width(), > 0 and finite) and the most likely class per pixel.
-  void Run(const float* rgb, float* depth_m, uint8_t* labels) const;
+  // in metres (input_height() x input_width(), > 0 and finite) and the most likely class per pixel,
+  // and, when `boundary` is given and has_boundary(), the probability that each pixel lies on a
+  // depth discontinuity.
+  void Run(const float* rgb, float* depth_m, uint8_t* labels, float* boundary = nullptr) const;
 
  private:
   struct Impl;

@@ -20,6 +20,9 @@ namespace F = torch::nn::functional;
 
 constexpr double kMinDepthM = 0.05;
 constexpr double kMaxDepthM = 200.0;
+// The boundary head starts by saying "no boundary" with probability 0.95 (boundaries are a few
+// percent of the pixels).
+const double kBoundaryPriorLogit = std::log(0.05 / 0.95);
 
 // ---- Projection grids, cached per size -------------------------------------------------------
 
@@ -233,6 +236,13 @@ class DecoderImpl : public torch::nn::Module {
       if (p.key().find("bias") != std::string::npos) p.value().fill_(head_bias);
     }
   }
+  // Sets the bias of output plane `plane` of the head.
+  void SetHeadBias(int64_t plane, double bias) {
+    torch::NoGradGuard no_grad;
+    for (auto& p : head_->named_parameters()) {
+      if (p.key().find("bias") != std::string::npos) p.value()[plane].fill_(bias);
+    }
+  }
   // features: the stem output then every stage's output (fused).
   torch::Tensor forward(const std::vector<torch::Tensor>& features) {
     torch::Tensor x = features.back();
@@ -372,7 +382,9 @@ DepthNetImpl::DepthNetImpl(const DepthNetConfig& config) : config_(config) {
   const bool use_equi = config_.branches != DepthBranches::kCubemap;
   const bool use_cube = config_.branches != DepthBranches::kEquirect;
   const double head_bias = std::log(3.0);  // Start at 3 m everywhere.
-  auto make_branch = [&](Domain domain, const std::string& name, bool segments) {
+  // The boundary head rides on the equirect depth decoder (full resolution, the branch that
+  // sees the image undistorted along rows), or on the cubemap one when it is alone.
+  auto make_branch = [&](Domain domain, const std::string& name, bool segments, bool boundary) {
     auto b = std::make_shared<Branch>();
     b->stem = register_module(name + "_stem", Stem(domain, config_.stem_width));
     int64_t in = config_.stem_width;
@@ -381,15 +393,17 @@ DepthNetImpl::DepthNetImpl(const DepthNetConfig& config) : config_(config) {
                                           BasicBlock(domain, in, config_.widths[k])));
       in = config_.widths[k];
     }
-    b->depth = register_module(name + "_depth", Decoder(domain, config_, 1, head_bias));
+    b->depth =
+        register_module(name + "_depth", Decoder(domain, config_, boundary ? 2 : 1, head_bias));
+    if (boundary) b->depth->SetHeadBias(1, kBoundaryPriorLogit);
     if (segments) {
       b->labels =
           register_module(name + "_labels", Decoder(domain, config_, config_.num_classes, 0.0));
     }
     return b;
   };
-  if (use_equi) equi_ = make_branch(Domain::kEquirect, "equi", !use_cube);
-  if (use_cube) cube_ = make_branch(Domain::kCube, "cube", true);
+  if (use_equi) equi_ = make_branch(Domain::kEquirect, "equi", !use_cube, config_.boundary);
+  if (use_cube) cube_ = make_branch(Domain::kCube, "cube", true, config_.boundary && !use_equi);
   if (use_equi && use_cube) {
     for (size_t k = 0; k < config_.widths.size(); ++k) {
       const int64_t w = config_.widths[k];
@@ -439,12 +453,17 @@ DepthNetOutput DepthNetImpl::forward(const torch::Tensor& rgb) {
   }
   DepthNetOutput out;
   torch::Tensor log_equi, log_cube;
+  // Splits a depth decoder's planes: log depth, then the boundary logit when there is one.
+  auto split = [&](const torch::Tensor& planes, torch::Tensor& log_depth) {
+    log_depth = planes.narrow(1, 0, 1);
+    if (planes.size(1) > 1) out.boundary = planes.narrow(1, 1, 1);
+  };
   if (equi_) {
-    log_equi = equi_->depth->forward(fe);
+    split(equi_->depth->forward(fe), log_equi);
     out.depth_equi = ToDepth(log_equi);
   }
   if (cube_) {
-    log_cube = CubeToEquirect(cube_->depth->forward(fc), h);
+    split(CubeToEquirect(cube_->depth->forward(fc), h), log_cube);
     out.depth_cube = ToDepth(log_cube);
     out.labels = CubeToEquirect(cube_->labels->forward(fc), h);
   } else {
@@ -475,12 +494,79 @@ torch::Tensor SegmentationLoss(const torch::Tensor& logits, const torch::Tensor&
   return F::cross_entropy(logits, labels);
 }
 
+namespace {
+
+// log(predicted) - log(truth) where valid, 0 elsewhere (no gradient through invalid pixels).
+torch::Tensor LogResidual(const torch::Tensor& predicted, const torch::Tensor& truth,
+                          const torch::Tensor& valid) {
+  const torch::Tensor mask = valid.to(torch::kBool);
+  const torch::Tensor safe_p = torch::where(mask, predicted, torch::ones_like(predicted));
+  const torch::Tensor safe_t = torch::where(mask, truth, torch::ones_like(truth));
+  return torch::where(mask, torch::log(torch::clamp_min(safe_p, 1e-6)) - torch::log(safe_t),
+                      torch::zeros_like(predicted));
+}
+
+}  // namespace
+
+torch::Tensor ScaleInvariantLogLoss(const torch::Tensor& predicted, const torch::Tensor& truth,
+                                    const torch::Tensor& valid, double lambda) {
+  EL_CHECK_EQ(predicted.dim(), 4);
+  const torch::Tensor g = LogResidual(predicted, truth, valid).flatten(1);
+  const torch::Tensor n = valid.flatten(1).sum(1);
+  const torch::Tensor has = n > 0;
+  const torch::Tensor safe_n = torch::clamp_min(n, 1.0);
+  const torch::Tensor mean = g.sum(1) / safe_n;
+  const torch::Tensor mean_sq = (g * g).sum(1) / safe_n;
+  // The variance term is >= 0 for lambda <= 1; the epsilon keeps sqrt differentiable at 0.
+  const torch::Tensor per_image =
+      torch::sqrt(torch::clamp_min(mean_sq - lambda * mean * mean, 0.0) + 1e-8);
+  return torch::where(has, per_image, torch::zeros_like(per_image)).mean();
+}
+
+torch::Tensor GradientMatchingLoss(const torch::Tensor& predicted, const torch::Tensor& truth,
+                                   const torch::Tensor& valid, int scales) {
+  EL_CHECK_EQ(predicted.dim(), 4);
+  EL_CHECK_GE(scales, 1);
+  const torch::Tensor r_full = LogResidual(predicted, truth, valid);
+  const torch::Tensor v_full = valid.to(predicted.dtype());
+  torch::Tensor total = predicted.sum() * 0.0;
+  for (int k = 0; k < scales; ++k) {
+    const int64_t step = int64_t{1} << k;
+    if (r_full.size(2) < 2 * step || r_full.size(3) < 2 * step) break;
+    const torch::Tensor r =
+        r_full.slice(2, 0, r_full.size(2), step).slice(3, 0, r_full.size(3), step);
+    const torch::Tensor v =
+        v_full.slice(2, 0, v_full.size(2), step).slice(3, 0, v_full.size(3), step);
+    const int64_t h = r.size(2), w = r.size(3);
+    const torch::Tensor vx = v.narrow(3, 1, w - 1) * v.narrow(3, 0, w - 1);
+    const torch::Tensor vy = v.narrow(2, 1, h - 1) * v.narrow(2, 0, h - 1);
+    const torch::Tensor gx = (r.narrow(3, 1, w - 1) - r.narrow(3, 0, w - 1)).abs() * vx;
+    const torch::Tensor gy = (r.narrow(2, 1, h - 1) - r.narrow(2, 0, h - 1)).abs() * vy;
+    const torch::Tensor pairs = vx.sum() + vy.sum();
+    total = total + (gx.sum() + gy.sum()) / torch::clamp_min(pairs, 1.0);
+  }
+  return total;
+}
+
+torch::Tensor BoundaryLoss(const torch::Tensor& logits, const torch::Tensor& targets,
+                           double max_positive_weight) {
+  const torch::Tensor positives = targets.sum().detach();
+  const torch::Tensor negatives = static_cast<double>(targets.numel()) - positives;
+  const torch::Tensor weight =
+      torch::clamp(negatives / torch::clamp_min(positives, 1.0), 1.0, max_positive_weight);
+  return F::binary_cross_entropy_with_logits(
+      logits, targets,
+      F::BinaryCrossEntropyWithLogitsFuncOptions().pos_weight(weight.reshape({1})));
+}
+
 void SaveDepthNet(const DepthNet& net, const std::filesystem::path& path) {
   const DepthNetConfig& c = net->config();
   std::vector<int64_t> meta = {kWeightFormat, static_cast<int64_t>(NetKind::kMultitaskDepth),
                                c.height,      c.stem_width,
                                c.num_classes, static_cast<int64_t>(c.branches)};
   meta.insert(meta.end(), c.widths.begin(), c.widths.end());
+  meta.push_back(-1);  // End of the widths; the extension fields follow.
+  meta.push_back(c.boundary ? 1 : 0);
   SaveWeightArchive(*net, torch::tensor(meta, torch::kInt64), path);
 }
 
@@ -493,7 +579,14 @@ DepthNet LoadDepthNet(const std::filesystem::path& path) {
   config.num_classes = meta[4];
   if (meta[5] < 0 || meta[5] > 2) throw Error(path.string() + ": bad branch setting");
   config.branches = static_cast<DepthBranches>(meta[5]);
-  config.widths.assign(meta.begin() + 6, meta.end());
+  const auto widths_end = std::find(meta.begin() + 6, meta.end(), int64_t{-1});
+  config.widths.assign(meta.begin() + 6, widths_end);
+  if (widths_end != meta.end()) {
+    if (meta.end() - widths_end < 2 || (widths_end[1] != 0 && widths_end[1] != 1)) {
+      throw Error(path.string() + ": bad network header extension");
+    }
+    config.boundary = widths_end[1] == 1;
+  }
   try {
     config.Check();
   } catch (const Error& e) {
@@ -507,6 +600,29 @@ DepthNet LoadDepthNet(const std::filesystem::path& path) {
                 std::string(e.what_without_backtrace()).substr(0, 120) + ")");
   }
   return net;
+}
+
+int CopyMatchingWeights(const DepthNet& from, DepthNet& to) {
+  torch::NoGradGuard no_grad;
+  int copied = 0;
+  auto copy = [&](const torch::OrderedDict<std::string, torch::Tensor>& source,
+                  torch::OrderedDict<std::string, torch::Tensor> target) {
+    for (auto& item : target) {
+      const torch::Tensor* src = source.find(item.key());
+      if (src == nullptr) continue;
+      torch::Tensor& dst = item.value();
+      if (src->sizes() == dst.sizes()) {
+        dst.copy_(*src);
+        ++copied;
+      } else if (src->dim() == dst.dim() && src->dim() > 0 && src->size(0) < dst.size(0) &&
+                 src->sizes().slice(1) == dst.sizes().slice(1)) {
+        dst.narrow(0, 0, src->size(0)).copy_(*src);
+      }
+    }
+  };
+  copy(from->named_parameters(), to->named_parameters());
+  copy(from->named_buffers(), to->named_buffers());
+  return copied;
 }
 
 }  // namespace eyelevel::nn

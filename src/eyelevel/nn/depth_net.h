@@ -17,6 +17,9 @@
 //    cubemap branch (on the equirect branch when it is the only one). The cubemap depth is
 //    projected to equirect and merged with the equirect depth by a small convolution module.
 //  * Depth is predicted as log-depth (metres), d = exp(clamp(y, log 0.05, log 200)).
+//  * Optional occlusion-boundary head (network v2): a second output plane of the depth decoder of
+//    the equirect branch (of the cubemap branch when it is the only one), the logit that a pixel
+//    lies on a depth discontinuity (BoundaryTargets in depth_train.h).
 #pragma once
 
 #include <torch/torch.h>
@@ -36,6 +39,7 @@ struct DepthNetConfig {
   std::vector<int64_t> widths = {48, 64, 96, 128};  // Encoder stage widths (stride 2 each).
   int64_t num_classes = 11;                         // DESIGN.md semantic classes.
   DepthBranches branches = DepthBranches::kBoth;
+  bool boundary = false;  // The occlusion-boundary head (weight files of v1 have none).
 
   int64_t width() const { return 2 * height; }
   int64_t face_size() const { return height / 2; }
@@ -67,6 +71,7 @@ struct DepthNetOutput {
   torch::Tensor depth_equi;  // N x 1 x H x W, equirect branch (undefined without it).
   torch::Tensor depth_cube;  // N x 1 x H x W, cubemap branch projected to equirect (or undefined).
   torch::Tensor labels;      // N x num_classes x H x W logits.
+  torch::Tensor boundary;    // N x 1 x H x W logits of "on a depth discontinuity" (or undefined).
 };
 
 class DepthNetImpl : public torch::nn::Module {
@@ -93,9 +98,38 @@ torch::Tensor BerHuLoss(const torch::Tensor& predicted, const torch::Tensor& tru
 // Per-pixel cross-entropy of logits N x K x H x W against labels N x H x W (int64), mean.
 torch::Tensor SegmentationLoss(const torch::Tensor& logits, const torch::Tensor& labels);
 
+// Scale-invariant log loss (Eigen et al. 2014) per image, averaged over the batch:
+// sqrt(mean(g^2) - lambda mean(g)^2) with g = log(predicted) - log(truth) over the valid pixels.
+// lambda = 1 ignores the scale entirely; 0.85 (BTS, AdaBins) keeps a little of it. Images without
+// valid pixels add 0.
+torch::Tensor ScaleInvariantLogLoss(const torch::Tensor& predicted, const torch::Tensor& truth,
+                                    const torch::Tensor& valid, double lambda = 0.85);
+
+// Multi-scale gradient-matching loss (Li & Snavely 2018; Ranftl et al. 2020) on log depth: with
+// R = log(predicted) - log(truth), the mean over valid neighbour pairs of |R(x+1) - R(x)| and
+// |R(y+1) - R(y)|, at `scales` scales (every 2^k-th pixel), summed. Invariant to the depth's
+// scale; penalises blurred or displaced depth edges. 0 without valid pairs.
+torch::Tensor GradientMatchingLoss(const torch::Tensor& predicted, const torch::Tensor& truth,
+                                   const torch::Tensor& valid, int scales = 4);
+
+// Binary cross-entropy of boundary logits N x 1 x H x W against 0/1 targets, the positives
+// weighted by min(negatives / positives, max_positive_weight) over the batch (boundaries are a
+// few percent of the pixels).
+torch::Tensor BoundaryLoss(const torch::Tensor& logits, const torch::Tensor& targets,
+                           double max_positive_weight = 10.0);
+
 // Weight files: parameters, buffers and the configuration (so LoadDepthNet rebuilds the module).
+// The header lists the encoder widths, then -1 and the boundary flag (files of v1 end after the
+// widths and load with boundary = false).
 void SaveDepthNet(const DepthNet& net, const std::filesystem::path& path);
 // Throws Error naming the file when it is missing, unreadable or not a depth network.
 DepthNet LoadDepthNet(const std::filesystem::path& path);
+
+// A network of `config` whose tensors start from `from`'s: every parameter and buffer of the same
+// name and shape is copied; one that differs only in its first dimension (a head that gained
+// outputs) gets the leading slice copied and keeps its initialisation for the rest. The
+// networks are fully convolutional, so `config.height` may differ from `from`'s (resolution
+// changes keep every weight). Returns how many tensors were copied whole.
+int CopyMatchingWeights(const DepthNet& from, DepthNet& to);
 
 }  // namespace eyelevel::nn

@@ -6,8 +6,10 @@
 #include <fstream>
 #include <random>
 
+#include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
+#include "eyelevel/geometry/sphere.h"
 #include "eyelevel/image/io.h"
 #include "eyelevel/metrics/depth_metrics.h"
 #include "eyelevel/nn/depth_net.h"
@@ -53,14 +55,15 @@ DepthSample Downsample(const ColorImage& color, const DepthMap& depth, const Lab
 }
 
 struct Batch {
-  torch::Tensor rgb;     // N x 3 x H x W in [0, 1].
-  torch::Tensor depth;   // N x 1 x H x W metres (0 where invalid).
-  torch::Tensor valid;   // N x 1 x H x W.
-  torch::Tensor labels;  // N x H x W int64.
+  torch::Tensor rgb;       // N x 3 x H x W in [0, 1].
+  torch::Tensor depth;     // N x 1 x H x W metres (0 where invalid).
+  torch::Tensor valid;     // N x 1 x H x W.
+  torch::Tensor labels;    // N x H x W int64.
+  torch::Tensor boundary;  // N x 1 x H x W of 0 / 1 (BoundaryTargets), when asked for.
 };
 
 Batch MakeBatch(const std::vector<const DepthSample*>& samples, int height,
-                const torch::Device& device) {
+                const torch::Device& device, bool boundary) {
   const int64_t w = 2 * height, n = static_cast<int64_t>(samples.size());
   const int64_t plane = w * height;
   Batch b;
@@ -68,6 +71,7 @@ Batch MakeBatch(const std::vector<const DepthSample*>& samples, int height,
   b.depth = torch::empty({n, 1, height, w});
   b.valid = torch::empty({n, 1, height, w});
   b.labels = torch::empty({n, height, w}, torch::kInt64);
+  if (boundary) b.boundary = torch::empty({n, 1, height, w});
   for (int64_t k = 0; k < n; ++k) {
     const DepthSample& s = *samples[static_cast<size_t>(k)];
     float* rgb = b.rgb.data_ptr<float>() + k * 3 * plane;
@@ -83,21 +87,38 @@ Batch MakeBatch(const std::vector<const DepthSample*>& samples, int height,
       v[i] = ok ? 1.0f : 0.0f;
       l[i] = s.labels[static_cast<size_t>(i)];
     }
+    if (boundary) {
+      const std::vector<uint8_t> targets = BoundaryTargets(s.depth_m, height);
+      float* t = b.boundary.data_ptr<float>() + k * plane;
+      for (int64_t i = 0; i < plane; ++i) t[i] = targets[static_cast<size_t>(i)];
+    }
   }
   b.rgb = b.rgb.to(device);
   b.depth = b.depth.to(device);
   b.valid = b.valid.to(device);
   b.labels = b.labels.to(device);
+  if (boundary) b.boundary = b.boundary.to(device);
   return b;
 }
 
-torch::Tensor TotalLoss(const nn::DepthNetOutput& out, const Batch& b, double aux_weight) {
+torch::Tensor TotalLoss(const nn::DepthNetOutput& out, const Batch& b, const DepthTrainOptions& o) {
+  // The paper's losses: BerHu on depth, cross-entropy on the classes.
   torch::Tensor loss =
       nn::BerHuLoss(out.depth, b.depth, b.valid) + nn::SegmentationLoss(out.labels, b.labels);
   // Each branch's own depth head is supervised too when the two are fused.
   if (out.depth_equi.defined() && out.depth_cube.defined()) {
-    loss = loss + aux_weight * (nn::BerHuLoss(out.depth_equi, b.depth, b.valid) +
-                                nn::BerHuLoss(out.depth_cube, b.depth, b.valid));
+    loss = loss + o.aux_weight * (nn::BerHuLoss(out.depth_equi, b.depth, b.valid) +
+                                  nn::BerHuLoss(out.depth_cube, b.depth, b.valid));
+  }
+  // v2: structure (scale-invariant values, depth edges where the truth has them).
+  if (o.silog_weight > 0.0) {
+    loss = loss + o.silog_weight * nn::ScaleInvariantLogLoss(out.depth, b.depth, b.valid);
+  }
+  if (o.gradient_weight > 0.0) {
+    loss = loss + o.gradient_weight * nn::GradientMatchingLoss(out.depth, b.depth, b.valid);
+  }
+  if (out.boundary.defined() && b.boundary.defined() && o.boundary_weight > 0.0) {
+    loss = loss + o.boundary_weight * nn::BoundaryLoss(out.boundary, b.boundary);
   }
   return loss;
 }
@@ -108,13 +129,22 @@ DepthValidation Validate(nn::DepthNet& net, const std::vector<DepthSample>& val,
   torch::NoGradGuard no_grad;
   DepthErrorSums sums;
   int64_t correct = 0, total = 0;
+  int64_t boundary_hits = 0, boundary_predicted = 0, boundary_true = 0;
+  const bool boundary = net->config().boundary;
   const int64_t w = 2 * height;
   const size_t count = std::min(val.size(), static_cast<size_t>(max_views));
   for (size_t i = 0; i < count; i += 4) {
     std::vector<const DepthSample*> group;
     for (size_t j = i; j < std::min(count, i + 4); ++j) group.push_back(&val[j]);
-    const Batch b = MakeBatch(group, height, device);
+    const Batch b = MakeBatch(group, height, device, boundary);
     const nn::DepthNetOutput out = net->forward(b.rgb);
+    if (boundary) {
+      const torch::Tensor p = (out.boundary > 0.0).to(torch::kCPU);
+      const torch::Tensor t = (b.boundary > 0.5).to(torch::kCPU);
+      boundary_hits += (p & t).sum().item<int64_t>();
+      boundary_predicted += p.sum().item<int64_t>();
+      boundary_true += t.sum().item<int64_t>();
+    }
     const torch::Tensor depth = out.depth.to(torch::kCPU).contiguous();
     const torch::Tensor pred = out.labels.argmax(1).to(torch::kCPU);
     correct += (pred == b.labels.to(torch::kCPU)).sum().item<int64_t>();
@@ -137,6 +167,10 @@ DepthValidation Validate(nn::DepthNet& net, const std::vector<DepthSample>& val,
   v.delta2 = m.delta2;
   v.delta3 = m.delta3;
   v.label_accuracy = total > 0 ? static_cast<double>(correct) / static_cast<double>(total) : 0.0;
+  if (boundary_predicted > 0) {
+    v.boundary_precision = static_cast<double>(boundary_hits) / boundary_predicted;
+  }
+  if (boundary_true > 0) v.boundary_recall = static_cast<double>(boundary_hits) / boundary_true;
   return v;
 }
 
@@ -153,10 +187,14 @@ DepthDataSet LoadDepthDataSet(const fs::path& data_dir, int height, int val_scen
   }
   std::sort(scenes.begin(), scenes.end());
   if (max_scenes > 0 && static_cast<int>(scenes.size()) > max_scenes) scenes.resize(max_scenes);
-  if (scenes.size() < 2) {
+  if (val_scenes > 0 && scenes.size() < 2) {
     throw Error(data_dir.string() + ": needs at least 2 scene folders from `eyelevel synth`");
   }
-  const int held_out = std::clamp(val_scenes, 1, static_cast<int>(scenes.size()) - 1);
+  if (scenes.empty()) {
+    throw Error(data_dir.string() + ": holds no scene folders from `eyelevel synth`");
+  }
+  const int held_out =
+      val_scenes <= 0 ? 0 : std::clamp(val_scenes, 1, static_cast<int>(scenes.size()) - 1);
   DepthDataSet set;
   set.height = height;
   set.val_scenes = held_out;
@@ -194,7 +232,77 @@ DepthDataSet LoadDepthDataSet(const fs::path& data_dir, int height, int val_scen
   return set;
 }
 
-void AugmentDepthSample(DepthSample& s, int height, uint64_t seed) {
+namespace {
+
+// Rotates the sphere of a sample by pitch (about the x axis) then roll (about the z axis): every
+// output pixel takes the input at the direction it had before the rotation.
+void TiltDepthSample(DepthSample& s, int height, double pitch_rad, double roll_rad) {
+  const int w = 2 * height;
+  const Eigen::Matrix3d rotation = (Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitZ()) *
+                                    Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitX()))
+                                       .toRotationMatrix();
+  const Eigen::Matrix3d inverse = rotation.transpose();
+  const DepthSample src = s;
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const Eigen::Vector3d d = inverse * EquirectPixelToDirection(x, y, w, height);
+      const PixelCoord p = DirectionToEquirectPixel(d, w, height);
+      const size_t o = static_cast<size_t>(y) * w + x;
+      // Nearest for depth and labels (never blend across an edge).
+      const int nx = (static_cast<int>(std::lround(p.x)) % w + w) % w;
+      const int ny = std::clamp(static_cast<int>(std::lround(p.y)), 0, height - 1);
+      const size_t n = static_cast<size_t>(ny) * w + nx;
+      s.depth_m[o] = src.depth_m[n];
+      s.labels[o] = src.labels[n];
+      // Bilinear for colour, wrapping in x, clamped in y.
+      const double fx = std::floor(p.x), fy = std::floor(p.y);
+      const double ax = p.x - fx, ay = p.y - fy;
+      const int x0 = (static_cast<int>(fx) % w + w) % w, x1 = (x0 + 1) % w;
+      const int y0 = std::clamp(static_cast<int>(fy), 0, height - 1);
+      const int y1 = std::clamp(static_cast<int>(fy) + 1, 0, height - 1);
+      for (int c = 0; c < 3; ++c) {
+        auto at = [&](int xx, int yy) {
+          return static_cast<double>(src.rgb[(static_cast<size_t>(yy) * w + xx) * 3 + c]);
+        };
+        const double v = (1 - ay) * ((1 - ax) * at(x0, y0) + ax * at(x1, y0)) +
+                         ay * ((1 - ax) * at(x0, y1) + ax * at(x1, y1));
+        s.rgb[o * 3 + c] = static_cast<uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
+      }
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<uint8_t> BoundaryTargets(const std::vector<float>& depth_m, int height,
+                                     const BoundaryTargetOptions& options) {
+  const int w = 2 * height;
+  EL_CHECK_EQ(depth_m.size(), static_cast<size_t>(w) * height);
+  std::vector<uint8_t> out(depth_m.size(), 0);
+  auto is_edge = [&](float a, float b) {
+    if (std::isnan(a) || std::isnan(b)) return false;
+    const bool sky_a = std::isinf(a), sky_b = std::isinf(b);
+    if (sky_a || sky_b) return sky_a != sky_b;
+    const double da = 1.0 / a, db = 1.0 / b;
+    const double jump = std::abs(da - db);
+    return jump > options.min_disparity_jump * std::max(da, db) && jump > options.min_disparity_abs;
+  };
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = static_cast<size_t>(y) * w + x;
+      const size_t right = static_cast<size_t>(y) * w + (x + 1) % w;
+      if (is_edge(depth_m[i], depth_m[right])) out[i] = out[right] = 1;
+      if (y + 1 < height) {
+        const size_t down = i + static_cast<size_t>(w);
+        if (is_edge(depth_m[i], depth_m[down])) out[i] = out[down] = 1;
+      }
+    }
+  }
+  return out;
+}
+
+void AugmentDepthSample(DepthSample& s, int height, uint64_t seed,
+                        const DepthAugmentOptions& extra) {
   const int w = 2 * height;
   std::mt19937_64 rng(seed);
   std::uniform_int_distribution<int> shift_dist(0, w - 1);
@@ -228,6 +336,21 @@ void AugmentDepthSample(DepthSample& s, int height, uint64_t seed) {
     const double c = 0.5 + (v - 0.5) * contrast;
     s.rgb[i] = static_cast<uint8_t>(std::lround(std::clamp(c, 0.0, 1.0) * 255.0));
   }
+  // The v2 extras draw from their own stream, so the v1 augmentations of a seed stay the same.
+  std::mt19937_64 extra_rng(seed ^ 0x9e3779b97f4a7c15ULL);
+  std::uniform_real_distribution<double> signed_unit(-1.0, 1.0);
+  if (extra.max_tilt_deg > 0.0) {
+    const double pitch = signed_unit(extra_rng) * extra.max_tilt_deg * M_PI / 180.0;
+    const double roll = signed_unit(extra_rng) * extra.max_tilt_deg * M_PI / 180.0;
+    TiltDepthSample(s, height, pitch, roll);
+  }
+  if (extra.max_noise > 0.0) {
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    const double sigma = 0.5 * (signed_unit(extra_rng) + 1.0) * extra.max_noise * 255.0;
+    for (uint8_t& v : s.rgb) {
+      v = static_cast<uint8_t>(std::lround(std::clamp(v + sigma * gauss(extra_rng), 0.0, 255.0)));
+    }
+  }
 }
 
 void DepthTrainOptions::Check() const {
@@ -241,14 +364,30 @@ void DepthTrainOptions::Check() const {
   if (lr_min >= 0.0 && !(lr_min <= lr)) throw Error("--lr-min must be <= --lr");
   if (resume && !init.empty()) throw Error("--init and --resume exclude each other");
   if (val_every < 1) throw Error("--val-every must be >= 1");
+  if (warmup_steps < 0) throw Error("--warmup-steps must be >= 0");
   if (max_val_views < 1) throw Error("--val-views must be >= 1");
   if (!(aux_weight >= 0.0)) throw Error("--aux-weight must be >= 0");
+  if (!(silog_weight >= 0.0)) throw Error("--silog-weight must be >= 0");
+  if (!(gradient_weight >= 0.0)) throw Error("--gradient-weight must be >= 0");
+  if (!(boundary_weight >= 0.0)) throw Error("--boundary-weight must be >= 0");
+  if (!(augment.max_tilt_deg >= 0.0 && augment.max_tilt_deg <= 20.0)) {
+    throw Error("--max-tilt-deg must be in [0, 20]");
+  }
+  if (!(augment.max_noise >= 0.0 && augment.max_noise <= 0.2)) {
+    throw Error("--max-noise must be in [0, 0.2]");
+  }
+  if (!val_data_dir.empty() && val_data_dir == data_dir) {
+    throw Error("--val-data must not be the training folder");
+  }
 }
 
 double DepthLearningRate(const DepthTrainOptions& options, int64_t step) {
-  if (options.lr_min < 0.0) return options.lr;
+  const double warmup =
+      step < options.warmup_steps ? static_cast<double>(step + 1) / options.warmup_steps : 1.0;
+  if (options.lr_min < 0.0) return warmup * options.lr;
   const double t = std::clamp(static_cast<double>(step) / options.steps, 0.0, 1.0);
-  return options.lr_min + 0.5 * (options.lr - options.lr_min) * (1.0 + std::cos(M_PI * t));
+  return warmup *
+         (options.lr_min + 0.5 * (options.lr - options.lr_min) * (1.0 + std::cos(M_PI * t)));
 }
 
 DepthTrainReport RunDepthTraining(const DepthTrainOptions& options) {
@@ -263,7 +402,13 @@ DepthTrainReport RunDepthTraining(const DepthTrainOptions& options) {
   report.device = device.is_cuda() ? "cuda" : "cpu";
 
   const auto t_load = std::chrono::steady_clock::now();
-  const DepthDataSet data = LoadDepthDataSet(o.data_dir, o.height, o.val_scenes, o.max_scenes);
+  DepthDataSet data = LoadDepthDataSet(o.data_dir, o.height,
+                                       o.val_data_dir.empty() ? o.val_scenes : 0, o.max_scenes);
+  if (!o.val_data_dir.empty()) {
+    DepthDataSet val = LoadDepthDataSet(o.val_data_dir, o.height, 0);
+    data.val = std::move(val.train);
+    data.val_scenes = val.train_scenes;
+  }
   spdlog::info(
       "train depth: {} training views ({} scenes), {} validation views ({} scenes) at "
       "{}x{}, read in {:.1f} s",
@@ -276,6 +421,7 @@ DepthTrainReport RunDepthTraining(const DepthTrainOptions& options) {
   config.stem_width = o.stem_width;
   config.widths = o.widths;
   config.branches = nn::ParseDepthBranches(o.branches);
+  config.boundary = o.boundary;
   nn::DepthNet net(config);
   const fs::path ckpt = o.work_dir / "checkpoint.pt", ckpt_optim = o.work_dir / "optimizer.pt",
                  state_file = o.work_dir / "state.txt", curve = o.work_dir / "val.csv";
@@ -290,14 +436,19 @@ DepthTrainReport RunDepthTraining(const DepthTrainOptions& options) {
     state >> start_step >> elapsed_before >> best_delta1 >> best_step;
     net = nn::LoadDepthNet(ckpt);
   } else if (!o.init.empty()) {
-    net = nn::LoadDepthNet(o.init);
-    const nn::DepthNetConfig& c = net->config();
-    if (c.height != config.height || c.branches != config.branches ||
-        c.stem_width != config.stem_width || c.widths != config.widths) {
+    const nn::DepthNet init = nn::LoadDepthNet(o.init);
+    const nn::DepthNetConfig& c = init->config();
+    if (c.branches != config.branches || c.stem_width != config.stem_width ||
+        c.widths != config.widths) {
       throw Error(o.init.string() +
-                  ": --init weights have another --height, --branches, --stem-width or --widths");
+                  ": --init weights have another --branches, --stem-width or --widths");
     }
-    spdlog::info("train depth: initialised from {}", o.init.string());
+    // Another --height (the network is fully convolutional) or an added boundary head keep
+    // every weight they can.
+    const int copied = nn::CopyMatchingWeights(init, net);
+    spdlog::info("train depth: initialised from {} ({} of {} tensors copied whole; trained at {})",
+                 o.init.string(), copied,
+                 net->named_parameters().size() + net->named_buffers().size(), c.height);
   }
   net->to(device);
   net->train();
@@ -308,7 +459,8 @@ DepthTrainReport RunDepthTraining(const DepthTrainOptions& options) {
     spdlog::info("train depth: resumed from step {}", start_step);
   } else {
     std::ofstream out(curve, std::ios::trunc);
-    out << "step,elapsed_s,train_loss,abs_rel,rmse,rmse_log,delta1,delta2,delta3,label_accuracy\n";
+    out << "step,elapsed_s,train_loss,abs_rel,rmse,rmse_log,delta1,delta2,delta3,label_accuracy,"
+           "boundary_precision,boundary_recall\n";
   }
   report.parameters = nn::CountParameters(*net);
   spdlog::info("train depth: {} network, {} parameters, batch {}, {} steps, lr {}, on {}",
@@ -327,12 +479,14 @@ DepthTrainReport RunDepthTraining(const DepthTrainOptions& options) {
       std::ofstream out(curve, std::ios::app);
       out << step << "," << elapsed() << "," << (loss_n > 0 ? loss_sum / loss_n : 0.0) << ","
           << v.abs_rel << "," << v.rmse << "," << v.rmse_log << "," << v.delta1 << "," << v.delta2
-          << "," << v.delta3 << "," << v.label_accuracy << "\n";
+          << "," << v.delta3 << "," << v.label_accuracy << "," << v.boundary_precision << ","
+          << v.boundary_recall << "\n";
     }
     spdlog::info(
         "train depth step {}: validation AbsRel {:.3f}, RMSE {:.3f} m, delta1 {:.3f}, "
-        "labels {:.3f}",
-        step, v.abs_rel, v.rmse, v.delta1, v.label_accuracy);
+        "labels {:.3f}, boundary precision {:.3f} recall {:.3f}",
+        step, v.abs_rel, v.rmse, v.delta1, v.label_accuracy, v.boundary_precision,
+        v.boundary_recall);
     net->to(torch::kCPU);
     if (v.delta1 > best_delta1) {
       best_delta1 = v.delta1;
@@ -359,16 +513,16 @@ DepthTrainReport RunDepthTraining(const DepthTrainOptions& options) {
     augmented.reserve(static_cast<size_t>(o.batch));
     for (int k = 0; k < o.batch; ++k) {
       augmented.push_back(data.train[rng() % data.train.size()]);
-      AugmentDepthSample(augmented.back(), o.height, rng());
+      AugmentDepthSample(augmented.back(), o.height, rng(), o.augment);
     }
     for (const DepthSample& s : augmented) group.push_back(&s);
-    const Batch b = MakeBatch(group, o.height, device);
+    const Batch b = MakeBatch(group, o.height, device, net->config().boundary);
     for (auto& group_options : adam.param_groups()) {
       static_cast<torch::optim::AdamOptions&>(group_options.options())
           .lr(DepthLearningRate(o, step));
     }
     adam.zero_grad();
-    const torch::Tensor loss = TotalLoss(net->forward(b.rgb), b, o.aux_weight);
+    const torch::Tensor loss = TotalLoss(net->forward(b.rgb), b, o);
     loss.backward();
     adam.step();
     loss_sum += loss.item<double>();

@@ -32,12 +32,36 @@ struct DepthDataSet {
 DepthDataSet LoadDepthDataSet(const std::filesystem::path& data_dir, int height, int val_scenes,
                               int max_scenes = 0);
 
+// What AugmentDepthSample adds beyond yaw, mirror and colour jitter (the v1 augmentations).
+struct DepthAugmentOptions {
+  double max_tilt_deg = 0.0;  // Pitch and roll, each uniform in +-max_tilt_deg (0 = none).
+  double max_noise = 0.0;     // Sensor noise: Gaussian, sigma uniform in [0, max_noise] (sRGB).
+};
+
 // Sphere-respecting augmentation of one sample in place: yaw (a circular column shift), a
-// left-right mirror, and colour/exposure jitter; deterministic for a seed.
-void AugmentDepthSample(DepthSample& sample, int height, uint64_t seed);
+// left-right mirror, colour/exposure jitter, and with `extra` a small camera tilt (the sphere
+// rotated and resampled: colour bilinear, depth and labels nearest; radial depth is unchanged by
+// a rotation) and sensor noise. Deterministic for a seed.
+void AugmentDepthSample(DepthSample& sample, int height, uint64_t seed,
+                        const DepthAugmentOptions& extra = {});
+
+// Where the occlusion-boundary head should fire: both pixels of every 4-neighbour link (across
+// the +-180 degree seam too, never over a pole) whose depths jump like a discontinuity of the
+// LDI (ldi/discontinuities.h defaults): |1/d_a - 1/d_b| > min_disparity_jump x the larger
+// disparity and > min_disparity_abs (1/m); or one side is sky (+inf) and the other a finite depth.
+// NaN (invalid) pixels have no boundary. Returns height x 2 height values of 0 or 1.
+struct BoundaryTargetOptions {
+  double min_disparity_jump = 0.10;
+  double min_disparity_abs = 0.02;
+};
+std::vector<uint8_t> BoundaryTargets(const std::vector<float>& depth_m, int height,
+                                     const BoundaryTargetOptions& options = {});
 
 struct DepthTrainOptions {
   std::filesystem::path data_dir;  // `eyelevel synth` folder.
+  // Validation scenes from this separate `eyelevel synth` folder (all of its scenes, data_dir
+  // then trains on all of its own); empty = the last val_scenes of data_dir.
+  std::filesystem::path val_data_dir;
   std::filesystem::path output;    // Weights with the best validation delta < 1.25.
   std::filesystem::path work_dir;  // Checkpoints and val.csv; empty = output + ".work".
   std::string branches = "both";   // both | equirect | cubemap (the ablations).
@@ -48,6 +72,9 @@ struct DepthTrainOptions {
   int batch = 4;               // Panoramas per step.
   double lr = 3e-4;            // Adam learning rate, as the paper.
   double lr_min = -1.0;        // < 0: constant lr; else cosine decay from lr to lr_min over steps.
+  // Linear warm-up over the first steps (fine-tuning: Adam's first steps move every weight by
+  // about lr whatever its gradient, which throws a trained network far off).
+  int warmup_steps = 0;
   uint64_t seed = 1;           // Seeds initialisation, batch order and augmentation.
   bool resume = false;         // Continue from work_dir's checkpoint.
   std::filesystem::path init;  // Start from these weights (fresh optimizer); empty = random.
@@ -56,18 +83,27 @@ struct DepthTrainOptions {
   int max_scenes = 0;          // Use at most this many scenes (0 = all).
   int max_val_views = 64;      // Validation views used (the first ones).
   double aux_weight = 0.5;     // Weight of each branch's own depth loss (the fused one has 1).
+  // Network v2: the occlusion-boundary head and the structure losses (0 = off).
+  bool boundary = false;         // Train an occlusion-boundary head (BoundaryTargets).
+  double silog_weight = 0.0;     // Scale-invariant log loss on the fused depth.
+  double gradient_weight = 0.0;  // Multi-scale gradient matching on the fused depth.
+  double boundary_weight = 1.0;  // Boundary cross-entropy (with `boundary`).
+  DepthAugmentOptions augment;   // Tilt and noise augmentation.
 
   // Throws Error on bad values (naming the option).
   void Check() const;
 };
 
-// Learning rate at `step` of a run of `options.steps`: constant, or cosine from lr to lr_min.
+// Learning rate at `step` of a run of `options.steps`: constant, or cosine from lr to lr_min;
+// times (step + 1) / warmup_steps during the warm-up.
 double DepthLearningRate(const DepthTrainOptions& options, int64_t step);
 
 // Validation numbers of one evaluation.
 struct DepthValidation {
   double abs_rel = 0, rmse = 0, rmse_log = 0, delta1 = 0, delta2 = 0, delta3 = 0;
   double label_accuracy = 0;  // Pixel accuracy of the predicted classes.
+  // Boundary head at probability 0.5 against BoundaryTargets, pixel for pixel (0 without head).
+  double boundary_precision = 0, boundary_recall = 0;
 };
 
 struct DepthTrainReport {

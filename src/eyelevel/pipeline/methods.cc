@@ -46,8 +46,9 @@ ViewSynthesisMethod LdiMethod(InpainterKind kind) {
       options.max_shift_m = needed;
       const LabelMap* labels = in.labels && !in.labels->empty() ? in.labels : nullptr;
       const ImageU16* instances = in.instances && !in.instances->empty() ? in.instances : nullptr;
+      const ImageF* boundary = in.boundary && !in.boundary->empty() ? in.boundary : nullptr;
       state->ldi = BuildLdi({*in.rgb, ColorEncoding::kSrgb}, *in.depth, labels, instances,
-                            *state->inpainter, options);
+                            *state->inpainter, options, nullptr, boundary);
       state->key = key;
       state->max_shift_m = needed;
     }

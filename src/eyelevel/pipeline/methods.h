@@ -16,6 +16,7 @@ struct MethodInput {
   const DepthMap* depth = nullptr;      // Radial depth of the capture (ground truth or estimated).
   const LabelMap* labels = nullptr;     // Semantic labels, when the depth source provides them.
   const ImageU16* instances = nullptr;  // Object instance ids, when known (synthetic data).
+  const ImageF* boundary = nullptr;     // Occlusion-boundary probabilities (network v2), or none.
   double shift_m = 0.0;                 // dy, positive = up.
 };
 

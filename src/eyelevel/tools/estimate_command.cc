@@ -1,5 +1,7 @@
 // `eyelevel estimate`: depth and semantic labels of a panorama from the multitask network.
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <string>
@@ -17,7 +19,8 @@ namespace eyelevel {
 namespace {
 
 struct EstimateArgs {
-  std::string input, output, labels_out, models, weights;
+  std::string input, output, labels_out, boundary_out, models, weights;
+  bool no_snap = false;
   std::optional<double> capture_height_m;
 };
 
@@ -31,7 +34,14 @@ void RunEstimate(const EstimateArgs& a) {
     throw Error(a.labels_out + ": labels output must be a .png file");
   }
   CheckOutputPath(a.output, {a.input});
+  if (!a.boundary_out.empty() && LowerExtension(a.boundary_out) != ".png") {
+    throw Error(a.boundary_out + ": boundary output must be a .png file");
+  }
   if (!a.labels_out.empty()) CheckOutputPath(a.labels_out, {a.input, a.output});
+  if (!a.boundary_out.empty()) {
+    CheckOutputPath(a.boundary_out, {a.input, a.output});
+    if (a.boundary_out == a.labels_out) throw Error(a.boundary_out + ": given as two outputs");
+  }
   const ColorImage color = ReadColor(a.input);
   const int w = color.rgb.width(), h = color.rgb.height();
   if (w != 2 * h) {
@@ -41,9 +51,25 @@ void RunEstimate(const EstimateArgs& a) {
   const std::shared_ptr<const DepthNetwork> network = LoadDepthNetwork(a.weights, a.models);
   DepthEstimateOptions options;
   options.capture_height_m = a.capture_height_m;
+  options.snap_boundaries = !a.no_snap;
+  if (!a.boundary_out.empty() && !network->has_boundary()) {
+    throw Error(a.boundary_out + ": this depth network has no boundary head (a v1 weight file)");
+  }
   const DepthEstimate e = EstimateDepth(NetworkInput(color), *network, options);
   WriteDepth(a.output, e.depth);
   if (!a.labels_out.empty()) WriteLabels(a.labels_out, e.labels);
+  if (!a.boundary_out.empty()) {
+    ImageU8 probability(w, h, 1);
+    for (size_t i = 0; i < probability.num_pixels(); ++i) {
+      probability.data()[i] =
+          static_cast<uint8_t>(std::lround(std::clamp(e.boundary.data()[i], 0.0f, 1.0f) * 255.0f));
+    }
+    WriteLabels(a.boundary_out, probability);  // Any 8-bit single-channel PNG.
+  }
+  if (network->has_boundary()) {
+    spdlog::info("boundary head: {} band pixels, {} snapped to one side ({} by the colour edge)",
+                 e.snap.band_pixels, e.snap.snapped_pixels, e.snap.color_decided);
+  }
   if (e.floor) {
     spdlog::info(
         "floor fit: camera {:.3f} (network units) above the floor, pitch {:+.1f}, roll "
@@ -80,6 +106,12 @@ void RegisterEstimateCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--labels-out", a->labels_out,
                   "Also write the semantic labels (uint8 PNG, DESIGN.md classes)");
+  cmd->add_option("--boundary-out", a->boundary_out,
+                  "Also write the occlusion-boundary probability (8-bit grey PNG, 255 = 1; "
+                  "network v2 only)");
+  cmd->add_flag("--no-snap", a->no_snap,
+                "Network v2: keep the network's depth at its boundaries as it is, instead of "
+                "snapping each blurred edge to a step on the image's edge");
   cmd->add_option("--capture-height-m", a->capture_height_m,
                   "Camera height above the floor in metres: scale the depth so the floor fitted "
                   "to the pixels labelled floor lies this far below the camera (default: the "

@@ -134,15 +134,21 @@ void AddSubcommand(CLI::App& train, const std::string& name, const std::string& 
 
 void AddDepthSubcommand(CLI::App& train) {
   auto o = std::make_shared<DepthTrainOptions>();
-  auto paths = std::make_shared<std::array<std::string, 3>>();  // data, output, work dir.
+  // data, output, work dir, validation data.
+  auto paths = std::make_shared<std::array<std::string, 4>>();
   CLI::App* cmd = train.add_subcommand(
       "depth",
       "Train the multitask depth + semantics network (equirect and cubemap branches fused; "
       "BerHu + cross-entropy; CUDA when available, else CPU)");
   cmd->add_option("--data", (*paths)[0],
                   "Synthetic data set folder written by `eyelevel synth` (every view of every "
-                  "scene; its last --val-scenes scenes are held out for validation)")
+                  "scene; its last --val-scenes scenes are held out for validation, unless "
+                  "--val-data is given)")
       ->required();
+  cmd->add_option("--val-data", (*paths)[3],
+                  "Validate on every view of this separate `eyelevel synth` folder instead (then "
+                  "every scene of --data trains); weights are selected on it")
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("-o,--output", (*paths)[1],
                   "Weight file to write (.pt): the weights with the best validation delta<1.25")
       ->required();
@@ -172,9 +178,14 @@ void AddDepthSubcommand(CLI::App& train) {
                   "Decay the learning rate from --lr to this along a cosine over --steps "
                   "(default: constant --lr)")
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--warmup-steps", o->warmup_steps,
+                  "Raise the learning rate linearly over the first N steps (for fine-tuning)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--init", o->init,
-                  "Start from these weights (same architecture options) with a fresh optimizer, "
-                  "e.g. to train models/depth_net.pt longer")
+                  "Start from these weights with a fresh optimizer, e.g. to train "
+                  "models/depth_net.pt longer: same --branches, --stem-width and --widths; "
+                  "another --height and an added --boundary head keep every weight that fits")
       ->check(CLI::ExistingFile);
   cmd->add_option("--seed", o->seed, "Seed of initialisation, batch order and augmentation")
       ->capture_default_str();
@@ -197,11 +208,36 @@ void AddDepthSubcommand(CLI::App& train) {
                   "has weight 1)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd->add_flag("--boundary", o->boundary,
+                "Network v2: add the occlusion-boundary head (trained on the true depth "
+                "discontinuities of the views; used by the LDI's edge finding)");
+  cmd->add_option("--boundary-weight", o->boundary_weight,
+                  "Weight of the boundary head's class-balanced cross-entropy")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--silog-weight", o->silog_weight,
+                  "Weight of the scale-invariant log loss (lambda 0.85) on the fused depth "
+                  "(0 = off, the paper's losses only)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--gradient-weight", o->gradient_weight,
+                  "Weight of the 4-scale gradient-matching loss on log depth (0 = off)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-tilt-deg", o->augment.max_tilt_deg,
+                  "Augmentation: random camera pitch and roll, each uniform in +-this (degrees)")
+      ->check(CLI::Range(0.0, 20.0))
+      ->capture_default_str();
+  cmd->add_option("--max-noise", o->augment.max_noise,
+                  "Augmentation: Gaussian sensor noise, sigma uniform in [0, this] (sRGB 0-1)")
+      ->check(CLI::Range(0.0, 0.2))
+      ->capture_default_str();
   cmd->callback([o, paths] {
     DepthTrainOptions options = *o;
     options.data_dir = (*paths)[0];
     options.output = (*paths)[1];
     options.work_dir = (*paths)[2];
+    options.val_data_dir = (*paths)[3];
     const DepthTrainReport r = RunDepthTraining(options);
     spdlog::info(
         "trained {} parameters on {} in {:.1f} min: best validation (step {}) AbsRel {:.3f}, "

@@ -65,11 +65,15 @@ test-web: build viewer
 	cd web && EYELEVEL_BIN=$(abspath $(EYELEVEL)) npm test
 
 # The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer, in its own build folder.
+# The longest tests (whole photoreal scenes, the reduced bench end to end, the floor fit over
+# held-out scenes) take minutes each at -O0 under ASan; `make test` runs them unsanitized, and
+# the code they drive is covered under the sanitizers by the smaller tests of the same modules.
+SANITIZE_EXCLUDE ?= HomeFamiliesTest|CliTest.ReducedBenchSetSynthesizesAndEvaluates|DepthEstimatorTest.FloorFitOfUnscaledDepthFindsTheCameraHeightOnHeldOutScenes
 sanitize: setup
 	cmake -S . -B $(BUILD)-sanitize -DCMAKE_BUILD_TYPE=Debug -DEYELEVEL_SANITIZE=ON \
 	  -DEYELEVEL_BUILD_BENCHMARKS=OFF
 	cmake --build $(BUILD)-sanitize -j$(JOBS)
-	cd $(BUILD)-sanitize && ctest --output-on-failure -j$(JOBS)
+	cd $(BUILD)-sanitize && ctest --output-on-failure -j$(JOBS) -E '$(SANITIZE_EXCLUDE)'
 
 # libFuzzer targets (fuzz/, see fuzz/README.md): built with clang, ASan + UBSan, in their own build
 # folder (only the fuzz targets and the libraries they read with), then each run for FUZZ_SECONDS

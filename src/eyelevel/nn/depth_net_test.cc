@@ -250,8 +250,11 @@ TEST(DepthNetTest, CopyMatchingWeightsKeepsEveryWeightAcrossHeightsAndAnAddedHea
   // All but the equirect depth head's weight and bias (which gained a plane) are copied whole.
   const int total = static_cast<int>(to->named_parameters().size() + to->named_buffers().size());
   EXPECT_EQ(copied, total - 2);
-  const torch::Tensor* w_from = from->named_parameters().find("equi_depth.head.conv.weight");
-  const torch::Tensor* w_to = to->named_parameters().find("equi_depth.head.conv.weight");
+  // (The dictionaries must outlive the pointers find() returns into them.)
+  const auto from_params = from->named_parameters();
+  const auto to_params = to->named_parameters();
+  const torch::Tensor* w_from = from_params.find("equi_depth.head.conv.weight");
+  const torch::Tensor* w_to = to_params.find("equi_depth.head.conv.weight");
   ASSERT_NE(w_from, nullptr);
   ASSERT_NE(w_to, nullptr);
   EXPECT_TRUE(torch::equal(w_to->narrow(0, 0, 1), *w_from));

@@ -90,12 +90,12 @@ DepthEstimate EstimateDepth(const ImageF& srgb, const DepthNetwork& network,
   }
 
   timer.emplace("estimate: metric scale");
-  std::string failure;
-  out.floor = FitFloor(depth_low, labels_low, options.floor, &failure);
+  out.floor = FitFloor(depth_low, labels_low, options.floor, &out.floor_failure);
   if (options.capture_height_m) {
     if (!out.floor) {
       throw Error("cannot scale the estimated depth to the capture height: floor fit failed (" +
-                  failure + "); run without --capture-height-m to use the network's own scale");
+                  out.floor_failure +
+                  "); run without --capture-height-m to use the network's own scale");
     }
     out.scale = out.floor->Scale(*options.capture_height_m);
     out.scale_source = "floor fit";

@@ -45,6 +45,7 @@ struct DepthEstimate {
   ImageF boundary;
   BoundarySnapStats snap;         // What the boundary snapping did (zeros without it).
   std::optional<FloorFit> floor;  // Fitted to the network-resolution depth (before scaling).
+  std::string floor_failure;      // Why the floor fit failed, when `floor` is empty.
   double scale = 1.0;             // Applied to the network's depth (1 without a capture height).
   std::string scale_source;       // "floor fit" or "network (unscaled)", for the log.
   double network_ms = 0.0;        // Time of the network forward.

@@ -68,10 +68,10 @@ struct DepthTrainOptions {
   int height = 128;                // Network input rows (a multiple of 64).
   int stem_width = 32;
   std::vector<int64_t> widths = {48, 64, 96, 128};
-  int steps = 3000;            // Optimizer steps in total (a resumed run continues to this).
-  int batch = 4;               // Panoramas per step.
-  double lr = 3e-4;            // Adam learning rate, as the paper.
-  double lr_min = -1.0;        // < 0: constant lr; else cosine decay from lr to lr_min over steps.
+  int steps = 3000;      // Optimizer steps in total (a resumed run continues to this).
+  int batch = 4;         // Panoramas per step.
+  double lr = 3e-4;      // Adam learning rate, as the paper.
+  double lr_min = -1.0;  // < 0: constant lr; else cosine decay from lr to lr_min over steps.
   // Linear warm-up over the first steps (fine-tuning: Adam's first steps move every weight by
   // about lr whatever its gradient, which throws a trained network far off).
   int warmup_steps = 0;

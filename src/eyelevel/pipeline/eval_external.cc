@@ -568,17 +568,14 @@ DepthEvalResult RunDepthEval(const DepthEvalOptions& options) {
       FloorScaleResult f;
       f.capture_height_m = *height;
       f.ideal_scale = c->scale;
-      DepthEstimateOptions scaled_options;
-      scaled_options.capture_height_m = *height;
-      try {
-        const DepthEstimate scaled = EstimateDepth(srgb, *network, scaled_options);
-        f.fitted_scale = scaled.scale;
-        f.scale_error = std::abs(scaled.scale / f.ideal_scale - 1.0);
-        f.scaled = CompareDepth(scaled.depth, truth, compare);
-      } catch (const OutOfMemoryError&) {
-        throw;
-      } catch (const Error& e) {
-        f.failure = FloorFailureReason(e.what());
+      // The scale `adapt --capture-height-m` would apply, from the same estimate's floor fit
+      // (scaling commutes with the upsampling, so the network need not run again).
+      if (estimate.floor) {
+        f.fitted_scale = estimate.floor->Scale(*height);
+        f.scale_error = std::abs(*f.fitted_scale / f.ideal_scale - 1.0);
+        f.scaled = CompareDepth(ScaleDepth(estimate.depth, *f.fitted_scale), truth, compare);
+      } else {
+        f.failure = estimate.floor_failure;
         spdlog::warn("{}: floor fit failed: {}", in.files.rgb.string(), f.failure);
       }
       p.floor = f;

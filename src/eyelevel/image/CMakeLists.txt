@@ -5,6 +5,7 @@ pkg_check_modules(IMAGE_CODECS REQUIRED IMPORTED_TARGET libpng libjpeg libtiff-4
 
 eyelevel_module(image
   SOURCES io.cc decode.cc resample.cc depth_edges.cc fast_marching_fill.cc guided_upsample.cc
+          visualize.cc
   DEPS eyelevel_geometry opencv_core opencv_imgproc opencv_imgcodecs PkgConfig::IMAGE_CODECS
   TESTS io_test.cc decode_test.cc resample_test.cc fast_marching_fill_test.cc
-        guided_upsample_test.cc)
+        guided_upsample_test.cc visualize_test.cc)

@@ -11,6 +11,7 @@
 #include "eyelevel/export/gltf_export.h"
 #include "eyelevel/geometry/sphere.h"
 #include "eyelevel/image/resample.h"
+#include "eyelevel/image/visualize.h"
 #include "eyelevel/ldi/ldi_io.h"
 #include "eyelevel/render/ldi_render.h"
 #include "eyelevel/util/fs.h"
@@ -28,6 +29,19 @@ void CheckColorExtension(const fs::path& path, const std::string& what) {
   const std::string ext = LowerExtension(path);
   if (ext != ".png" && ext != ".jpg" && ext != ".jpeg" && ext != ".exr") {
     throw Error(path.string() + ": " + what + " must end in .png, .jpg, .jpeg or .exr");
+  }
+}
+
+// Throws Error unless the panorama `path` of w x h is 2:1 and at least kMinPanoramaRows high
+// (the smallest the renderers handle).
+void CheckPanoramaShape(const fs::path& path, int w, int h) {
+  if (w != 2 * h) {
+    throw Error(path.string() + ": panorama is " + SizeText(w, h) +
+                ", not 2:1 (an equirectangular 360 image is twice as wide as it is high)");
+  }
+  if (h < kMinPanoramaRows) {
+    throw Error(path.string() + ": panorama is too small (" + SizeText(w, h) + "; at least " +
+                SizeText(2 * kMinPanoramaRows, kMinPanoramaRows) + ")");
   }
 }
 
@@ -72,6 +86,12 @@ void AdaptOptions::Check() const {
   }
   if (!depth_out.empty() && LowerExtension(depth_out) != ".exr") {
     throw Error(depth_out.string() + ": depth output must be an .exr file");
+  }
+  if (!inspect_out.empty() && LowerExtension(inspect_out) != ".png") {
+    throw Error(inspect_out.string() + ": the inspection sheet must be a .png file");
+  }
+  if (inspect_tile_width < 16 || inspect_tile_width > 4096 || inspect_tile_width % 2 != 0) {
+    throw Error("--inspect-tile-width must be an even number of pixels in 16..4096");
   }
   for (const PerspectiveCamera& camera : perspectives) camera.Check();
   if (method == AdaptMethod::kParallax &&
@@ -170,11 +190,7 @@ AdaptInputs LoadAdaptInputs(const fs::path& input, const fs::path& depth_path,
   AdaptInputs inputs;
   inputs.color = ReadColor(input);
   const int w = inputs.color.rgb.width(), h = inputs.color.rgb.height();
-  if (w != 2 * h) {
-    throw Error(input.string() + ": panorama is " + SizeText(w, h) +
-                ", not 2:1 (an equirectangular 360 image is twice as wide as it is high)");
-  }
-  if (h < 4) throw Error(input.string() + ": panorama is too small (" + SizeText(w, h) + ")");
+  CheckPanoramaShape(input, w, h);
   inputs.depth = ReadDepth(depth_path, depth_read);
   const int dw = inputs.depth.width(), dh = inputs.depth.height();
   if (dw != w || dh != h) {
@@ -254,6 +270,90 @@ void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const Vie
   }
 }
 
+ImageF InspectionSheet(const InspectionInputs& in, int tile_width) {
+  EL_CHECK(in.color != nullptr && in.depth != nullptr && in.adapted != nullptr);
+  const ImageF& color = *in.color;
+  const int w = color.width(), h = color.height();
+  constexpr Rgb kEdgeColor{1.0f, 0.1f, 0.1f};
+  constexpr Rgb kCutColor{0.1f, 0.9f, 1.0f};
+  constexpr Rgb kHoleColor{1.0f, 0.0f, 1.0f};
+  constexpr float kDim = 0.35f;
+  std::vector<ImageF> tiles(8);
+  tiles[0] = color;
+  tiles[1] = ColorizeDepth(*in.depth);
+  if (in.labels && !in.labels->empty()) tiles[2] = ColorizeLabels(*in.labels);
+  if (in.boundary && !in.boundary->empty()) tiles[3] = GreyImage(*in.boundary);
+  if (in.discontinuities) {
+    // Cut pixels first, so that a pixel that is both shows as an edge.
+    ImageU8 cuts(w, h, 1, 0), edges(w, h, 1, 0);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        edges.at(x, y) = in.discontinuities->edge_id.at(x, y) >= 0;
+        cuts.at(x, y) = !edges.at(x, y) && in.discontinuities->cuts.at(x, y) != 0;
+      }
+    }
+    // Thick enough to stay visible once the tile is shrunk.
+    const int radius = std::max(0, w / tile_width / 2);
+    tiles[4] = PaintMask(PaintMask(color, DilateMask(cuts, radius), kCutColor, kDim),
+                         DilateMask(edges, radius), kEdgeColor);
+  }
+  if (in.ldi) {
+    ImageF hidden = color;
+    for (float& v : hidden.values()) v *= kDim;
+    for (size_t i = 0; i < in.ldi->num_samples(); ++i) {
+      const LdiSample& s = in.ldi->sample(i);
+      if (s.layer != 1) continue;
+      float* p = hidden.pixel(s.x, s.y);
+      for (int c = 0; c < 3; ++c) {
+        const float v = std::clamp(s.rgb[c], 0.0f, 1.0f);
+        p[c] = in.ldi_encoding == ColorEncoding::kLinear ? LinearToSrgb(v) : v;
+      }
+    }
+    tiles[5] = std::move(hidden);
+  }
+  tiles[6] = *in.adapted;
+  if (in.hole_mask) tiles[7] = PaintMask(*in.adapted, *in.hole_mask, kHoleColor);
+  return ContactSheet(tiles, 2, tile_width, tile_width / 2);
+}
+
+namespace {
+
+// The view's colour as sRGB for display, clamped to [0, 1].
+ImageF DisplaySrgb(const ImageF& rgb, ColorEncoding encoding) {
+  ColorImage converted = ConvertEncoding(ColorImage{rgb, encoding}, ColorEncoding::kSrgb);
+  for (float& v : converted.rgb.values()) v = std::isnan(v) ? 0.0f : std::clamp(v, 0.0f, 1.0f);
+  return std::move(converted.rgb);
+}
+
+// Writes the InspectionSheet of one run to options.inspect_out and appends it to `written`.
+void WriteInspectionSheet(const AdaptOptions& options, const AdaptInputs& inputs,
+                          const Discontinuities* discontinuities, const Ldi* ldi,
+                          const AdaptedView& view, std::vector<fs::path>* written) {
+  const ImageF color = DisplaySrgb(inputs.color.rgb, inputs.color.encoding);
+  // The adapted view may have another size (--size): show it at the input's.
+  ImageF adapted = DisplaySrgb(view.color, inputs.color.encoding);
+  ImageU8 holes = view.hole_mask;
+  if (adapted.width() != color.width()) {
+    adapted = ResizeEquirect(adapted, color.width(), color.height());
+    holes = ResizeNearest(holes, color.width(), color.height());
+  }
+  InspectionInputs in;
+  in.color = &color;
+  in.depth = &inputs.depth;
+  in.labels = &inputs.labels;
+  in.boundary = &inputs.boundary;
+  in.discontinuities = discontinuities;
+  in.ldi = ldi;
+  in.ldi_encoding = inputs.color.encoding;
+  in.adapted = &adapted;
+  in.hole_mask = &holes;
+  WriteColor(options.inspect_out,
+             ColorImage{InspectionSheet(in, options.inspect_tile_width), ColorEncoding::kSrgb});
+  written->push_back(options.inspect_out);
+}
+
+}  // namespace
+
 AdaptReport RunAdapt(const AdaptOptions& options) {
   ScopedTimer total("adapt");
   options.Check();
@@ -265,6 +365,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
   if (!options.estimated_depth_out.empty()) outputs.push_back(options.estimated_depth_out);
   if (!options.hole_mask_out.empty()) outputs.push_back(options.hole_mask_out);
   if (!options.depth_out.empty()) outputs.push_back(options.depth_out);
+  if (!options.inspect_out.empty()) outputs.push_back(options.inspect_out);
   if (!options.export_glb.empty()) {
     outputs.push_back(options.export_glb);
     outputs.push_back(SceneManifestPath(options.export_glb));
@@ -293,11 +394,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     }
     AdaptInputs estimated;
     estimated.color = ReadColor(options.input);
-    const int w = estimated.color.rgb.width(), h = estimated.color.rgb.height();
-    if (w != 2 * h) {
-      throw Error(options.input.string() + ": panorama is " + SizeText(w, h) +
-                  ", not 2:1 (an equirectangular 360 image is twice as wide as it is high)");
-    }
+    CheckPanoramaShape(options.input, estimated.color.rgb.width(), estimated.color.rgb.height());
     const std::shared_ptr<const DepthNetwork> network =
         LoadDepthNetwork(options.depth_weights, options.models_dir);
     DepthEstimateOptions estimate;
@@ -398,9 +495,22 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     }
     LdiRenderOptions render;
     render.shift_m = options.shift_m;
-    ScopedTimer timer("render (ldi)");
-    LdiRenderResult result = RenderLdi(ldi, render);
-    view = {std::move(result.color), std::move(result.depth), std::move(result.hole_mask)};
+    {
+      ScopedTimer timer("render (ldi)");
+      LdiRenderResult result = RenderLdi(ldi, render);
+      view = {std::move(result.color), std::move(result.depth), std::move(result.hole_mask)};
+    }
+    if (!options.inspect_out.empty()) {
+      ScopedTimer timer("inspection sheet");
+      const Discontinuities disc = FindDiscontinuities(
+          inputs.depth, inputs.labels.empty() ? nullptr : &inputs.labels, nullptr,
+          build.discontinuities, inputs.boundary.empty() ? nullptr : &inputs.boundary);
+      WriteInspectionSheet(options, inputs, &disc, &ldi, view, &report.written);
+    }
+  }
+  if (options.method == AdaptMethod::kParallax && !options.inspect_out.empty()) {
+    ScopedTimer timer("inspection sheet");
+    WriteInspectionSheet(options, inputs, nullptr, nullptr, view, &report.written);
   }
 
   if (leveling) {

@@ -61,6 +61,10 @@ struct AdaptOptions {
   std::filesystem::path depth_out;      // Optional: EXR, radial depth seen from the new eye.
   std::vector<PerspectiveCamera> perspectives;  // Headset-like views of the adapted panorama.
   int jpeg_quality = 95;                        // JPEG outputs only.
+  // Optional: a PNG contact sheet of what the run saw and made (InspectionSheet's tiles), with
+  // each tile inspect_tile_width wide (and half that high).
+  std::filesystem::path inspect_out;
+  int inspect_tile_width = 512;
 
   // Throws Error when an option is out of range or inconsistent.
   void Check() const;
@@ -79,6 +83,8 @@ AdaptReport RunAdapt(const AdaptOptions& options);
 
 // Largest eye shift |dy| any method accepts, metres: the LDI builder's limit (builder.h).
 inline constexpr double kMaxEyeShiftM = 5.0;
+// Fewest rows of a panorama adapt accepts (a 2:1 panorama of 8 x 4 pixels or more).
+inline constexpr int kMinPanoramaRows = 4;
 // Largest capture or eye height accepted, metres.
 inline constexpr double kMaxHeightM = 100.0;
 
@@ -130,6 +136,29 @@ struct ViewOutputs {
 // Writes `view` (colour in `encoding`) to the outputs, atomically; appends the paths written.
 void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const ViewOutputs& outputs,
                       std::vector<std::filesystem::path>* written);
+
+// The pictures of one adapt run, in the frame the shift was made in (levelled when the capture
+// was levelled), for people to look at. Tiles, row-major in 2 columns:
+//   1 the input            2 its depth (ColorizeDepth: near pale yellow to far blue, sky black)
+//   3 the labels           4 the occlusion-boundary probability (network v2; grey = none)
+//   5 the depth edges: the input dimmed, foreground edge pixels red, the background pixels across
+//     their cuts cyan (LDI only)
+//   6 the hidden layer: the input dimmed, the first inpainted layer's samples in their colours
+//     (LDI only)
+//   7 the adapted panorama 8 it with the disoccluded pixels magenta
+// `color` is sRGB; `ldi` and `discontinuities` may be null (parallax: tiles 5 and 6 stay grey).
+struct InspectionInputs {
+  const ImageF* color = nullptr;  // The input, sRGB, 3 channels.
+  const DepthMap* depth = nullptr;
+  const LabelMap* labels = nullptr;  // May be empty.
+  const ImageF* boundary = nullptr;  // May be empty.
+  const Discontinuities* discontinuities = nullptr;
+  const Ldi* ldi = nullptr;  // Its colours in the encoding of `ldi_encoding`.
+  ColorEncoding ldi_encoding = ColorEncoding::kSrgb;
+  const ImageF* adapted = nullptr;     // sRGB.
+  const ImageU8* hole_mask = nullptr;  // 1 (or 255) where the shift disoccluded.
+};
+ImageF InspectionSheet(const InspectionInputs& inputs, int tile_width);
 
 // Tilts below these are left alone: any XMP pose, and floor fits of network depth (whose normals
 // are a degree or two off on level captures).

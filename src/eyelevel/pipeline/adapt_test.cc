@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -135,6 +136,91 @@ TEST(AdaptTest, TiltedCaptureWithPhotoSpherePoseIsLevelledForTheShift) {
   EXPECT_FALSE(FindLeveling(dir / "depth.exr", std::nullopt).has_value());
 }
 
+// Pixels of tile `index` (0-based, 2 columns) of an inspection sheet with tiles tile_w wide
+// that are within 0.1 of `rgb` in every channel.
+int CountTileColor(const ImageF& sheet, int index, int tile_w, const std::array<float, 3>& rgb) {
+  const int tile_h = tile_w / 2, g = 4;
+  const int x0 = g + (index % 2) * (tile_w + g), y0 = g + (index / 2) * (tile_h + g);
+  int count = 0;
+  for (int y = y0; y < y0 + tile_h; ++y) {
+    for (int x = x0; x < x0 + tile_w; ++x) {
+      const float* p = sheet.pixel(x, y);
+      count += std::abs(p[0] - rgb[0]) < 0.1f && std::abs(p[1] - rgb[1]) < 0.1f &&
+               std::abs(p[2] - rgb[2]) < 0.1f;
+    }
+  }
+  return count;
+}
+
+TEST(AdaptTest, InspectionSheetShowsTheDepthEdgesAndTheHiddenLayer) {
+  const TempDir temp("eyelevel_adapt_inspect_");
+  const fs::path& dir = temp.path();
+  const AnalyticRoom room;
+  ImageF rgb;
+  DepthMap depth;
+  room.Render(Eigen::Vector3d(0.3, 1.4, 0.4), 256, 128, &rgb, &depth, nullptr);
+  WriteColor(dir / "pano.png", {rgb, ColorEncoding::kSrgb});
+  WriteDepth(dir / "depth.exr", depth);
+  AdaptOptions options;
+  options.input = dir / "pano.png";
+  options.depth = dir / "depth.exr";
+  options.output = dir / "out.png";
+  options.shift_m = 0.25;
+  options.inpainter = InpainterKind::kDiffusion;
+  options.inspect_out = dir / "sheet.png";
+  options.inspect_tile_width = 128;
+  const AdaptReport report = RunAdapt(options);
+  ASSERT_EQ(report.written.size(), 2u);
+  EXPECT_EQ(report.written[1], options.inspect_out);
+  const ImageF sheet = ReadColor(options.inspect_out).rgb;
+  ASSERT_EQ(sheet.width(), 4 + 2 * (128 + 4));
+  ASSERT_EQ(sheet.height(), 4 + 4 * (64 + 4));
+  const std::array<float, 3> kGrey{32 / 255.0f, 32 / 255.0f, 32 / 255.0f};
+  constexpr int kTilePixels = 128 * 64;
+  // Tile 5 marks the room's depth edges in red; tile 4 (no boundary map) and tile 3 (no labels)
+  // are left grey; tile 6 shows hidden samples, so it is not just the dimmed input.
+  EXPECT_GT(CountTileColor(sheet, 4, 128, {1.0f, 0.1f, 0.1f}), 20);
+  EXPECT_EQ(CountTileColor(sheet, 3, 128, kGrey), kTilePixels);
+  EXPECT_EQ(CountTileColor(sheet, 2, 128, kGrey), kTilePixels);
+  EXPECT_LT(CountTileColor(sheet, 1, 128, kGrey), kTilePixels / 10);
+  int bright_hidden = 0;  // The dimmed input is at most 0.35; hidden samples are not dimmed.
+  for (int y = 4 + 2 * 68; y < 4 + 2 * 68 + 64; ++y) {
+    for (int x = 4 + 132; x < 4 + 132 + 128; ++x) bright_hidden += sheet.at(x, y, 1) > 0.45f;
+  }
+  EXPECT_GT(bright_hidden, 10);
+
+  // Parallax has no edges or layers: tiles 5 and 6 stay grey.
+  options.method = AdaptMethod::kParallax;
+  RunAdapt(options);
+  const ImageF parallax_sheet = ReadColor(options.inspect_out).rgb;
+  EXPECT_EQ(CountTileColor(parallax_sheet, 4, 128, kGrey), kTilePixels);
+  EXPECT_EQ(CountTileColor(parallax_sheet, 5, 128, kGrey), kTilePixels);
+  EXPECT_EQ(CountTileColor(parallax_sheet, 4, 128, {1.0f, 0.1f, 0.1f}), 0);
+}
+
+TEST(AdaptTest, PanoramasTooSmallToRenderAreRefusedWithOrWithoutDepth) {
+  const TempDir temp("eyelevel_adapt_small_");
+  const fs::path& dir = temp.path();
+  WriteColor(dir / "tiny.png", {ImageF(6, 3, 3, 0.5f), ColorEncoding::kSrgb});
+  WriteDepth(dir / "tiny.exr", DepthMap(6, 3, 1, 2.0f));
+  AdaptOptions options;
+  options.input = dir / "tiny.png";
+  options.output = dir / "out.png";
+  options.shift_m = 0.1;
+  options.method = AdaptMethod::kParallax;
+  for (const bool with_depth : {true, false}) {
+    options.depth = with_depth ? dir / "tiny.exr" : fs::path();
+    try {
+      RunAdapt(options);
+      ADD_FAILURE() << "a 6x3 panorama was accepted, with_depth " << with_depth;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("too small (6x3; at least 8x4)"), std::string::npos)
+          << e.what();
+    }
+    EXPECT_FALSE(fs::exists(options.output));
+  }
+}
+
 TEST(AdaptTest, OptionsAreChecked) {
   AdaptOptions options;
   options.input = "a.png";
@@ -170,6 +256,15 @@ TEST(AdaptTest, OptionsAreChecked) {
   EXPECT_THROW(options.Check(), Error);
   options.method = AdaptMethod::kLdi;
   EXPECT_NO_THROW(options.Check());
+  // The inspection sheet is a PNG with tiles of an even width in 16..4096.
+  options.inspect_out = "sheet.jpg";
+  EXPECT_THROW(options.Check(), Error);
+  options.inspect_out = "sheet.png";
+  EXPECT_NO_THROW(options.Check());
+  for (const int width : {0, 15, 17, 4098}) {
+    options.inspect_tile_width = width;
+    EXPECT_THROW(options.Check(), Error) << width;
+  }
 }
 
 }  // namespace

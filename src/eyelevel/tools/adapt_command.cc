@@ -99,6 +99,16 @@ void RegisterAdaptCommand(CLI::App& app) {
                   "right, pitch > 0 looks up) as OUTPUT_STEM_yawY_pitchP_hfovF.EXT; repeatable")
       ->allow_extra_args(false);
   cmd->add_option("--jpeg-quality", o.jpeg_quality, "JPEG quality 1-100")->capture_default_str();
+  cmd->add_option("--inspect-out", o.inspect_out,
+                  "Also write a PNG contact sheet of what the run saw and made, in the frame of "
+                  "the shift (levelled when the capture was), 2 tiles per row: input | depth "
+                  "(near pale yellow to far blue, sky black); labels | occlusion-boundary "
+                  "probability; depth edges (foreground red, background across the cut cyan) | "
+                  "first hidden layer over the dimmed input; adapted view | its disoccluded "
+                  "pixels (magenta). Grey tiles: not available (parallax has no edges or layers)");
+  cmd->add_option("--inspect-tile-width", o.inspect_tile_width,
+                  "Width in pixels of each tile of --inspect-out (height: half of it)")
+      ->capture_default_str();
   cmd->callback([args] {
     AdaptOptions& opt = args->options;
     opt.shift_m = ResolveShift(args->shift_m, args->capture_height_m, args->eye_height_m);

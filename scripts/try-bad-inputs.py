@@ -3,9 +3,9 @@
 
 Runs the built binary on a few hundred kinds of careless or hostile input (truncated and
 corrupted images, absurd header sizes, FIFOs and devices instead of files, absurd option values,
-tampered LDI folders, outputs that would overwrite inputs, usage errors) and prints a Markdown
-table of the outcomes per class of bad input, then the details of every case that did not end in
-a clean error.
+tampered LDI folders, outputs that would overwrite inputs, usage errors, bad data folders for
+`eval depth` and `eval pairs`) and prints a Markdown table of the outcomes per class of bad input,
+then the details of every case that did not end in a clean error.
 
 Outcomes of a case:
   clean error     exit code 1 or 2 and stdout+stderr is exactly one line starting "eyelevel: "
@@ -20,8 +20,9 @@ and, counted on top of those:
 
 It is a survey, not a test: the exit status is 0 whatever it finds (1 only if the script itself
 fails, e.g. the fixtures cannot be made). Fixtures are made with the binary itself from
-examples/room at 64x32, so a case takes about a second, mostly the binary's start-up: the ~410
-cases take about 13 minutes on a 2-core machine (use --only to rerun a class). The binary is
+examples/room at 64x32, so a case takes about a second, mostly the binary's start-up (the
+external eval cases that reach the networks take a few): the ~520 cases take about 16 minutes on a
+2-core machine (use --only to rerun a class). The binary is
 copied into the work folder first, so a rebuild during the survey does not disturb it.
 
 Usage:
@@ -1004,6 +1005,193 @@ class Survey:
         self.add(cls, "eval an empty folder", lambda f: (
             (f / "empty").mkdir(), ["eval", str(f / "empty"), "-o", str(f / "r")])[1])
 
+    def external_eval(self) -> None:
+        cls = "11 external eval data"
+        w, h = 64, 32
+
+        def const_exr(value, width=w, height=h):
+            return lambda p: write_exr(p, width, height, {"Y": lambda x, y: value})
+
+        def codes_png(code, width=w, height=h, bit_depth=16):
+            return lambda p: write_png(p, width, height, lambda x, y: (code,),
+                                       bit_depth=bit_depth)
+
+        def cut(name, fraction=0.5):
+            data = (self.fix / name).read_bytes()
+            return lambda p: p.write_bytes(data[:int(len(data) * fraction)])
+
+        def data_dir(folder: Path, files: dict) -> Path:
+            """folder/in holding files: name -> a fixture to copy (str) or a writer(path)."""
+            d = folder / "in"
+            d.mkdir()
+            for name, src in files.items():
+                if isinstance(src, str):
+                    shutil.copy(self.fix / src, d / name)
+                else:
+                    src(d / name)
+            return d
+
+        good_depth = {"a_rgb.png": "pano.png", "a_depth.exr": "depth.exr"}
+        good_pair = {"a_top.png": "pano.png", "a_bottom.jpg": "pano.jpg"}
+
+        def depth_case(name, files=None, extra=None, out=None):
+            def make(folder):
+                d = data_dir(folder, good_depth if files is None else files)
+                o = out(folder, d) if out else str(folder / "report")
+                return ["eval", "depth", str(d), "-o", o, *(extra or [])]
+            self.add(cls, f"depth: {name}", make)
+
+        def pairs_case(name, files=None, extra=None, out=None):
+            def make(folder):
+                d = data_dir(folder, good_pair if files is None else files)
+                o = out(folder, d) if out else str(folder / "report")
+                fast = [] if any("--max-row-shift" in a for a in extra or []) else [
+                    "--max-row-shift", "2"]
+                return ["eval", "pairs", str(d), "-o", o, *fast, *(extra or [])]
+            self.add(cls, f"pairs: {name}", make)
+
+        def text(p):
+            p.write_text("not an image\n")
+
+        def existing_file(folder, d):
+            (folder / "report").write_text("mine\n")
+            return str(folder / "report")
+
+        def link_to_input(folder, d):
+            os.symlink(d, folder / "report")
+            return str(folder / "report")
+
+        outputs = {
+            "-o = DIR": lambda folder, d: str(d),
+            "-o inside DIR": lambda folder, d: str(d / "report"),
+            "-o an existing file": existing_file,
+            "-o a symlink to DIR": link_to_input,
+            "-o below a file": lambda folder, d: (text(folder / "file"),
+                                                  str(folder / "file" / "report"))[1],
+        }
+        for mode, case in (("depth", depth_case), ("pairs", pairs_case)):
+            self.add(cls, f"{mode}: DIR missing", lambda f, mode=mode: [
+                "eval", mode, str(f / "missing"), "-o", str(f / "report")])
+            case("DIR empty", {})
+            case("DIR holds only SOURCES.md", {"SOURCES.md": text})
+            self.add(cls, f"{mode}: DIR is a file", lambda f, mode=mode: (
+                text(f / "file"), ["eval", mode, str(f / "file"), "-o", str(f / "report")])[1])
+            for name, out in outputs.items():
+                case(name, out=out)
+            first = "a_rgb.png" if mode == "depth" else "a_top.png"
+            case("-o = an input file", out=lambda folder, d, first=first: str(d / first))
+            case("--weights missing file", extra=["--weights", "/nonexistent/depth_net.pt"])
+            case("--weights a PNG", extra=["--weights", self.p("pano.png")])
+            case("--weights a folder", extra=["--weights", str(self.fix)])
+            case("eval DATASET option --methods", extra=["--methods", "identity"])
+
+        # eval depth: the folder's files.
+        depth_case("rgb without depth", {"a_rgb.png": "pano.png"})
+        depth_case("depth without rgb", {"a_depth.exr": "depth.exr"})
+        depth_case("two depth maps", {**good_depth, "a_depth_mm.png": codes_png(2000)})
+        depth_case("depth 64x64 (another aspect)", {"a_rgb.png": "pano.png",
+                                                   "a_depth.exr": const_exr(2.0, 64, 64)})
+        depth_case("depth 128x64 (another size; exit 0 expected)", {
+            "a_rgb.png": "pano.png", "a_depth.exr": const_exr(2.0, 128, 64)})
+        depth_case("depth exr cut at 50%", {"a_rgb.png": "pano.png",
+                                           "a_depth.exr": cut("depth.exr")})
+        depth_case("depth exr cut at len-1", {
+            "a_rgb.png": "pano.png", "a_depth.exr": lambda p: p.write_bytes(
+                (self.fix / "depth.exr").read_bytes()[:-1])})
+        depth_case("depth exr body flips", {
+            "a_rgb.png": "pano.png", "a_depth.exr": lambda p: p.write_bytes(flip_bytes(
+                (self.fix / "depth.exr").read_bytes(),
+                exr_header_end((self.fix / "depth.exr").read_bytes()), 1))})
+        depth_case("depth a text file", {"a_rgb.png": "pano.png", "a_depth.exr": text})
+        for label, value in (("0", 0.0), ("NaN", float("nan")), ("-2", -2.0),
+                             ("+inf", float("inf")), ("1e10 (>= --max-depth)", 1e10)):
+            depth_case(f"depth all {label}", {"a_rgb.png": "pano.png",
+                                              "a_depth.exr": const_exr(value)})
+        depth_case("16-bit png without units", {"a_rgb.png": "pano.png",
+                                                "a_depth.png": codes_png(2000)})
+        depth_case("16-bit png 65535 --units stanford (all invalid)", {
+            "a_rgb.png": "pano.png", "a_depth.png": codes_png(65535)}, ["--units", "stanford"])
+        depth_case("16-bit png 0 _mm (all invalid)", {"a_rgb.png": "pano.png",
+                                                     "a_depth_mm.png": codes_png(0)})
+        depth_case("16-bit mm codes --units matterport (wrong units; exit 0 expected)", {
+            "a_rgb.png": "pano.png", "a_depth_mm.png": codes_png(2000)}, ["--units", "matterport"])
+        depth_case("8-bit png _mm", {"a_rgb.png": "pano.png",
+                                     "a_depth_mm.png": codes_png(20, bit_depth=8)})
+        depth_case("8-bit png _relative (exit 0 expected)", {
+            "a_rgb.png": "pano.png", "a_depth_relative.png": lambda p: write_png(
+                p, w, h, lambda x, y: (10 + y,))})
+        for suffix in ("cm", "m", "MM", ""):
+            depth_case(f"unknown units suffix '_depth_{suffix}'", {
+                "a_rgb.png": "pano.png", f"a_depth_{suffix}.png": codes_png(2000)})
+        relative = {"a_rgb.png": "pano.png",
+                    "a_depth_relative.png": lambda p: write_png(
+                        p, w, h, lambda x, y: (100 + 10 * y,), bit_depth=16)}
+        depth_case("relative --capture-height-m a=1.4", relative, ["--capture-height-m", "a=1.4"])
+        depth_case("relative only, --capture-height-m 1.4", relative,
+                   ["--capture-height-m", "1.4"])
+        depth_case("relative and metric, --capture-height-m 1.4 (exit 0 expected)", {
+            **good_depth, "b_rgb.png": "pano.png",
+            "b_depth_relative.png": relative["a_depth_relative.png"]},
+            ["--capture-height-m", "1.4"])
+        depth_case("relative --units mm (exit 0 expected)", relative, ["--units", "mm"])
+        depth_case("relative --max-depth 5 (exit 0 expected)", relative, ["--max-depth", "5"])
+        depth_case("rgb 64x48 (not 2:1)", {
+            "a_rgb.png": lambda p: write_png(p, 64, 48, lambda x, y: (x * 4, y * 5, 128),
+                                             color_type=2),
+            "a_depth.exr": const_exr(2.0, 64, 48)})
+        depth_case("rgb cut at 50%", {"a_rgb.png": cut("pano.png"), "a_depth.exr": "depth.exr"})
+        depth_case("rgb a text file", {"a_rgb.png": text, "a_depth.exr": "depth.exr"})
+        depth_case("rgb and depth 2x1 (exit 0 expected)", {
+            "a_rgb.png": lambda p: write_png(p, 2, 1, lambda x, y: (200, 100, 50), color_type=2),
+            "a_depth.exr": const_exr(2.0, 2, 1)})
+        # eval depth: options.
+        for v in ("bogus", "m", ""):
+            depth_case(f"--units '{v}'", extra=[f"--units={v}"])
+        for v in ("0", "-1", "nan", "inf", "1e-320"):
+            depth_case(f"--max-depth={v}", extra=[f"--max-depth={v}"])
+        for v in ("x=", "=1.4", "a=nan", "a=-1", "a=0", "a=1e308", "zzz=1.4", "nan", "-1",
+                  "abc", "a=1.4=1.5", "a:1.4", ""):
+            depth_case(f"--capture-height-m '{v}'", extra=["--capture-height-m", v])
+        depth_case("--capture-height-m 1.4 1.5", extra=["--capture-height-m", "1.4", "1.5"])
+        depth_case("--capture-height-m 1.4 twice", extra=["--capture-height-m", "1.4",
+                                                         "--capture-height-m", "1.5"])
+        depth_case("--capture-height-m a=1.4 twice", extra=["--capture-height-m", "a=1.4",
+                                                           "--capture-height-m", "a=1.5"])
+        depth_case("--capture-height-m without a value", extra=["--capture-height-m"])
+
+        # eval pairs: the folder's files.
+        pairs_case("top without bottom", {"a_top.png": "pano.png"})
+        pairs_case("bottom without top", {"a_bottom.jpg": "pano.jpg"})
+        pairs_case("two top images", {**good_pair, "a_top.jpg": "pano.jpg"})
+        pairs_case("bottom 32x16 (other size)", {
+            "a_top.png": "pano.png",
+            "a_bottom.png": lambda p: write_png(p, 32, 16, lambda x, y: (90, 90, 90),
+                                                color_type=2)})
+        pairs_case("top and bottom 64x48 (not 2:1)", {
+            name: lambda p: write_png(p, 64, 48, lambda x, y: (x * 4, y * 5, 128), color_type=2)
+            for name in ("a_top.png", "a_bottom.png")})
+        pairs_case("bottom cut at 50%", {"a_top.png": "pano.png", "a_bottom.jpg": cut("pano.jpg")})
+        pairs_case("bottom cut at 90%", {"a_top.png": "pano.png",
+                                         "a_bottom.png": cut("pano.png", 0.9)})
+        pairs_case("top cut at 50%", {"a_top.png": cut("pano.png"), "a_bottom.jpg": "pano.jpg"})
+        pairs_case("bottom a text file", {"a_top.png": "pano.png", "a_bottom.png": text})
+        pairs_case("bottom grey (exit 0 expected)", {
+            "a_top.png": "pano.png", "a_bottom.png": lambda p: write_png(
+                p, w, h, lambda x, y: (4 * y,))})
+        pairs_case("top and bottom 2x1", {
+            name: lambda p: write_png(p, 2, 1, lambda x, y: (200, 100, 50), color_type=2)
+            for name in ("a_top.png", "a_bottom.png")})
+        pairs_case("top and bottom 4x2 (smallest; exit 0 expected)", {
+            name: lambda p: write_png(p, 4, 2, lambda x, y: (200, 100 + 9 * x, 50), color_type=2)
+            for name in ("a_top.png", "a_bottom.png")})
+        # eval pairs: options.
+        for v in ("nan", "inf", "1e308", "-1e308", "50"):
+            pairs_case(f"--shift-m={v}", extra=[f"--shift-m={v}"])
+        for v, note in (("-1", ""), ("abc", ""), ("100000", " (exit 0 expected)")):
+            pairs_case(f"--max-row-shift={v}{note}", extra=[f"--max-row-shift={v}"])
+        for v in ("nan", "-1", "0", "inf", "abc"):
+            pairs_case(f"--capture-height-m={v}", extra=[f"--capture-height-m={v}"])
+
     # -- running --
 
     def run_case(self, case: Case) -> Result:
@@ -1161,7 +1349,8 @@ def main() -> int:
         survey.make_fixtures()
         for build in (survey.truncated, survey.corrupted, survey.huge_headers, survey.wrong_kinds,
                       survey.absurd_options, survey.tampered_manifests, survey.tampered_layers,
-                      survey.output_hazards, survey.labels, survey.usage):
+                      survey.output_hazards, survey.labels, survey.usage,
+                      survey.external_eval):
             build()
         started = time.monotonic()
         results = survey.run_all(args.only)

@@ -112,6 +112,38 @@ void CheckReportFolder(const fs::path& output, const fs::path& folder,
   for (const std::string& name : names) CheckOutputPath(output / name, {folder});
 }
 
+// Undoes what a failed run added to its report folder: the report files named at construction
+// that did not exist then, and the folders (the report folder and its missing parents) that
+// CreateReportFolder made, where they are empty. Dismiss() once the report is complete.
+class ReportFolderGuard {
+ public:
+  ReportFolderGuard(const fs::path& folder, const std::vector<std::string>& names) {
+    std::error_code ec;
+    for (fs::path p = folder; !p.empty() && !fs::exists(fs::symlink_status(p, ec));
+         p = p.parent_path()) {
+      missing_folders_.push_back(p);
+      if (p == p.parent_path()) break;
+    }
+    for (const std::string& name : names) {
+      if (!fs::exists(fs::symlink_status(folder / name, ec))) new_files_.push_back(folder / name);
+    }
+  }
+  ReportFolderGuard(const ReportFolderGuard&) = delete;
+  ReportFolderGuard& operator=(const ReportFolderGuard&) = delete;
+  ~ReportFolderGuard() {
+    if (dismissed_) return;
+    std::error_code ec;
+    for (const fs::path& file : new_files_) fs::remove(file, ec);
+    // Deepest first; fs::remove leaves a folder that is not empty.
+    for (const fs::path& folder : missing_folders_) fs::remove(folder, ec);
+  }
+  void Dismiss() { dismissed_ = true; }
+
+ private:
+  std::vector<fs::path> missing_folders_, new_files_;
+  bool dismissed_ = false;
+};
+
 double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -287,7 +319,7 @@ void DepthEvalOptions::Check() const {
   if (folder.empty()) throw Error("no panorama folder given");
   if (output.empty()) throw Error("no report folder given (-o)");
   if (!(std::isfinite(max_depth_m) && max_depth_m > 0.0)) {
-    throw Error("--max-depth must be a positive number of metres");
+    throw Error("--max-depth must be a positive number of metres, got " + General(max_depth_m, 6));
   }
   if (capture_height_m) CheckHeight(*capture_height_m, "--capture-height-m");
   for (const auto& [name, height] : capture_heights_m) {
@@ -311,7 +343,7 @@ struct DepthEvalInput {
 };
 
 DepthEvalInput LoadDepthEvalInput(const DepthPanoramaFiles& files,
-                                  std::optional<DepthConvention> units) {
+                                  std::optional<DepthConvention> units, double max_depth_m) {
   DepthEvalInput in;
   in.files = files;
   CheckInputFile(files.rgb, "colour panorama");
@@ -322,6 +354,8 @@ DepthEvalInput LoadDepthEvalInput(const DepthPanoramaFiles& files,
     throw Error(files.rgb.string() + ": panorama is " + SizeText(rgb.width, rgb.height) +
                 ", not 2:1 (an equirectangular 360 image is twice as wide as it is high)");
   }
+  // Decoded (and dropped) now, so that a file cut short fails before the network runs.
+  DecodeImageFile(files.rgb, "colour panorama");
   const std::optional<DepthConvention> convention = units ? units : files.suffix;
   in.truth = ReadDepthFile(files.depth, convention, "true depth map", kUnitsHint);
   in.convention = in.truth.relative                            ? DepthConvention::kRelative
@@ -333,6 +367,19 @@ DepthEvalInput LoadDepthEvalInput(const DepthPanoramaFiles& files,
     throw Error(files.depth.string() + " is " + SizeText(d.width(), d.height()) + " but " +
                 files.rgb.string() + " is " + SizeText(rgb.width, rgb.height) +
                 ": different aspect ratios");
+  }
+  // The pixels CompareDepth can use (finite, > 0 and, for metric truth, below --max-depth).
+  const bool any_valid = std::any_of(d.values().begin(), d.values().end(), [&](float v) {
+    return std::isfinite(v) && v > 0.0f && (in.truth.relative || v < max_depth_m);
+  });
+  if (!any_valid) {
+    throw Error(files.depth.string() + ": no pixel of the true depth is valid (finite, > 0" +
+                (in.truth.relative ? std::string()
+                                   : " and below --max-depth " + General(max_depth_m, 6) + " m") +
+                ")" +
+                (in.truth.integer ? std::string(" with its integer codes read as ") +
+                                        DepthConventionName(in.convention) + " units"
+                                  : std::string()));
   }
   return in;
 }
@@ -517,7 +564,7 @@ DepthEvalResult RunDepthEval(const DepthEvalOptions& options) {
   // Read and check every truth before the network runs.
   std::vector<DepthEvalInput> inputs;
   for (const DepthPanoramaFiles& p : panoramas) {
-    inputs.push_back(LoadDepthEvalInput(p, options.units));
+    inputs.push_back(LoadDepthEvalInput(p, options.units, options.max_depth_m));
     const auto per_name = options.capture_heights_m.find(p.name);
     if (per_name != options.capture_heights_m.end() && inputs.back().truth.relative) {
       throw Error("--capture-height-m " + p.name + "=" + General(per_name->second, 6) + ": " +
@@ -526,7 +573,25 @@ DepthEvalResult RunDepthEval(const DepthEvalOptions& options) {
     }
   }
 
+  if (options.capture_height_m) {
+    // H is for the metric panoramas without a NAME=H of their own.
+    const bool used = std::any_of(inputs.begin(), inputs.end(), [&](const DepthEvalInput& in) {
+      return !in.truth.relative && !options.capture_heights_m.count(in.files.name);
+    });
+    const bool all_relative = std::all_of(
+        inputs.begin(), inputs.end(), [](const DepthEvalInput& in) { return in.truth.relative; });
+    if (!used) {
+      throw Error("--capture-height-m " + General(*options.capture_height_m, 6) + ": " +
+                  (all_relative ? "every panorama in " + options.folder.string() +
+                                      " has relative depth, so there is no floor-fit scale to "
+                                      "check (a camera height applies to metric depth only)"
+                                : "every metric panorama in " + options.folder.string() +
+                                      " has its own NAME=H, so H applies to none"));
+    }
+  }
+
   const std::shared_ptr<const DepthNetwork> network = LoadDepthNetwork(options.weights);
+  ReportFolderGuard guard(options.output, outputs);
   CreateReportFolder(options.output);
   DepthEvalResult result;
   Progress progress("eval depth", static_cast<int64_t>(inputs.size()));
@@ -630,6 +695,7 @@ DepthEvalResult RunDepthEval(const DepthEvalOptions& options) {
                   {"floor_scaled", means.floor_scaled.Json()}};
   WriteReportFiles(options.output, {{"report.json", json.dump(2) + "\n"},
                                     {"report.md", FormatDepthEvalMarkdown(result, options)}});
+  guard.Dismiss();
   return result;
 }
 
@@ -692,6 +758,9 @@ ImageF ShiftRows(const ImageF& image, int rows) {
 int BestRowShift(const ImageF& image, const ImageF& reference, int max_rows) {
   EL_CHECK(image.SameShape(reference));
   EL_CHECK_GE(max_rows, 0);
+  // Every shift of H - 1 rows or more gives the same image (all the edge row): trying them would
+  // only cost time (a huge --max-row-shift on a large panorama), and ties keep the smaller one.
+  max_rows = std::min(max_rows, std::max(0, image.height() - 1));
   // The best PSNR is the least mean squared error; candidates in the order 0, -1, 1, -2, 2, ...
   // so that a tie keeps the earlier one.
   int best = 0;
@@ -717,6 +786,9 @@ void PairsEvalOptions::Check() const {
 }
 
 namespace {
+
+// The fewest rows of a pair: what adapt accepts.
+constexpr int kMinPairHeight = kMinPanoramaRows;
 
 // The PSNR of identical images is infinite: capped in means, as in `eyelevel eval`.
 double Capped(double psnr_db) { return std::min(psnr_db, kPsnrCapDb); }
@@ -830,7 +902,7 @@ PairsEvalResult RunPairsEval(const PairsEvalOptions& options) {
     outputs.push_back(p.name + "_ldi.png");
   }
   CheckReportFolder(options.output, options.folder, outputs);
-  // Check every pair's sizes before the network runs.
+  // Check every pair's sizes and pixels, and the network's weights, before the network runs.
   for (const ImagePairFiles& p : pairs) {
     CheckInputFile(p.top, "top image");
     CheckInputFile(p.bottom, "bottom image");
@@ -840,11 +912,21 @@ PairsEvalResult RunPairsEval(const PairsEvalOptions& options) {
       throw Error(p.top.string() + ": panorama is " + SizeText(top.width, top.height) +
                   ", not 2:1 (an equirectangular 360 image is twice as wide as it is high)");
     }
+    if (top.height < kMinPairHeight) {
+      throw Error(p.top.string() + ": panorama is " + SizeText(top.width, top.height) +
+                  ", too small to adapt (at least " + SizeText(2 * kMinPairHeight, kMinPairHeight) +
+                  ")");
+    }
     if (top.width != bottom.width || top.height != bottom.height) {
       throw Error(p.top.string() + " is " + SizeText(top.width, top.height) + " but " +
                   p.bottom.string() + " is " + SizeText(bottom.width, bottom.height));
     }
+    // Decoded (and dropped) now, so that a file cut short fails before the network runs.
+    DecodeImageFile(p.top, "top image");
+    DecodeImageFile(p.bottom, "bottom image");
   }
+  LoadDepthNetwork(options.weights);
+  ReportFolderGuard guard(options.output, outputs);
   CreateReportFolder(options.output);
 
   PairsEvalResult result;
@@ -929,6 +1011,7 @@ PairsEvalResult RunPairsEval(const PairsEvalOptions& options) {
   }
   WriteReportFiles(options.output, {{"report.json", json.dump(2) + "\n"},
                                     {"report.md", FormatPairsEvalMarkdown(result, options)}});
+  guard.Dismiss();
   return result;
 }
 

@@ -6,12 +6,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "eyelevel/image/io.h"
+#include "eyelevel/synth/analytic_room.h"
 #include "eyelevel/util/error.h"
 #include "eyelevel/util/temp_dir.h"
 #include "eyelevel/util/test_support.h"
@@ -305,6 +307,179 @@ TEST_F(EvalExternalTest, BestRowShiftFindsAKnownShiftExactly) {
   EXPECT_EQ(BestRowShift(image, noisy, 40), -4);
 }
 
+TEST_F(EvalExternalTest, BestRowShiftWithARangeBeyondTheImageFindsTheShift) {
+  // Shifts of H - 1 rows or more all give the same image: a range far beyond the image is
+  // searched as H - 1 and still finds the true shift (its cost is in the bench, not here).
+  const ImageF image = RandomImage(16, 8, 4);
+  EXPECT_EQ(BestRowShift(image, ShiftRows(image, 7), 10'000'000), 7);
+  EXPECT_EQ(BestRowShift(image, ShiftRows(image, -3), 10'000'000), -3);
+}
+
+// An `eval depth` folder in dir/in holding a_rgb.png (64x32) and the depth file `depth_name`
+// written by `write`; the options point at a weight file that does not exist, so any error
+// found after the inputs would be about the weights.
+DepthEvalOptions DepthFolder(const fs::path& dir, const std::string& depth_name,
+                             const std::function<void(const fs::path&)>& write) {
+  DepthEvalOptions options;
+  options.folder = dir / "in";
+  options.output = dir / "out";
+  options.weights = dir / "no_such_weights.pt";
+  fs::create_directories(options.folder);
+  WriteColor(options.folder / "a_rgb.png", {RandomImage(64, 32, 5), ColorEncoding::kSrgb});
+  write(options.folder / depth_name);
+  return options;
+}
+
+TEST_F(EvalExternalTest, DepthEvalRefusesTruthWithoutValidPixelsBeforeTheNetwork) {
+  for (const float value : {0.0f, -2.0f, std::numeric_limits<float>::quiet_NaN(),
+                            std::numeric_limits<float>::infinity(), 1e10f}) {
+    fs::remove_all(dir_ / "in");
+    const DepthEvalOptions options = DepthFolder(
+        dir_, "a_depth.exr", [&](const fs::path& p) { WriteDepth(p, DepthMap(64, 32, 1, value)); });
+    const std::string message = ErrorMessage([&] { RunDepthEval(options); });
+    EXPECT_NE(message.find("no pixel of the true depth is valid"), std::string::npos)
+        << value << ": " << message;
+    EXPECT_NE(message.find("a_depth.exr"), std::string::npos) << message;
+    EXPECT_FALSE(fs::exists(options.output)) << value;
+  }
+  // 16-bit codes that the units make invalid: 0 in millimetres, 65535 in Stanford units.
+  fs::remove_all(dir_ / "in");
+  DepthEvalOptions options = DepthFolder(
+      dir_, "a_depth_mm.png", [](const fs::path& p) { WriteInstances(p, ImageU16(64, 32, 1, 0)); });
+  std::string message = ErrorMessage([&] { RunDepthEval(options); });
+  EXPECT_NE(message.find("read as mm units"), std::string::npos) << message;
+  fs::remove_all(dir_ / "in");
+  options = DepthFolder(dir_, "a_depth.png",
+                        [](const fs::path& p) { WriteInstances(p, ImageU16(64, 32, 1, 65535)); });
+  options.units = DepthConvention::kStanford;
+  message = ErrorMessage([&] { RunDepthEval(options); });
+  EXPECT_NE(message.find("read as stanford units"), std::string::npos) << message;
+  // Valid relative depth far above --max-depth is fine (the limit is for metric depth): the
+  // error is then the missing weights.
+  fs::remove_all(dir_ / "in");
+  options = DepthFolder(dir_, "a_depth_relative.png",
+                        [](const fs::path& p) { WriteInstances(p, ImageU16(64, 32, 1, 60000)); });
+  options.max_depth_m = 10.0;
+  message = ErrorMessage([&] { RunDepthEval(options); });
+  EXPECT_NE(message.find("no_such_weights.pt"), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(options.output));
+}
+
+TEST_F(EvalExternalTest, DepthEvalDecodesTheColourPanoramaBeforeTheNetwork) {
+  DepthEvalOptions options = DepthFolder(
+      dir_, "a_depth.exr", [](const fs::path& p) { WriteDepth(p, DepthMap(64, 32, 1, 2.0f)); });
+  // The header is intact, the pixel data cut short.
+  const fs::path rgb = options.folder / "a_rgb.png";
+  fs::resize_file(rgb, fs::file_size(rgb) / 2);
+  const std::string message = ErrorMessage([&] { RunDepthEval(options); });
+  EXPECT_NE(message.find("a_rgb.png"), std::string::npos) << message;
+  EXPECT_NE(message.find("cannot read colour panorama"), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(options.output));
+}
+
+TEST_F(EvalExternalTest, DepthEvalRefusesACameraHeightThatAppliesToNoPanorama) {
+  DepthEvalOptions options = DepthFolder(dir_, "a_depth_relative.png", [](const fs::path& p) {
+    WriteInstances(p, ImageU16(64, 32, 1, 500));
+  });
+  options.capture_height_m = 1.4;
+  std::string message = ErrorMessage([&] { RunDepthEval(options); });
+  EXPECT_NE(message.find("--capture-height-m 1.4"), std::string::npos) << message;
+  EXPECT_NE(message.find("relative depth"), std::string::npos) << message;
+  // A metric panorama with its own NAME=H leaves H unused too.
+  fs::remove_all(dir_ / "in");
+  options = DepthFolder(dir_, "a_depth.exr",
+                        [](const fs::path& p) { WriteDepth(p, DepthMap(64, 32, 1, 2.0f)); });
+  options.capture_height_m = 1.4;
+  options.capture_heights_m = {{"a", 1.3}};
+  message = ErrorMessage([&] { RunDepthEval(options); });
+  EXPECT_NE(message.find("applies to none"), std::string::npos) << message;
+  // With a metric panorama it applies to, the next error is the missing weights.
+  options.capture_heights_m.clear();
+  message = ErrorMessage([&] { RunDepthEval(options); });
+  EXPECT_NE(message.find("no_such_weights.pt"), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(options.output));
+}
+
+TEST_F(EvalExternalTest, FailedDepthEvalRemovesTheReportFilesItWrote) {
+  // Two panoramas of a room; the report folder exists and holds a symbolic link to a missing
+  // file where b's estimate goes, so writing it fails after a's estimate is written.
+  const AnalyticRoom room;
+  ImageF rgb;
+  DepthMap depth;
+  room.Render(Eigen::Vector3d(0.3, 1.4, 0.4), 64, 32, &rgb, &depth, nullptr);
+  const fs::path in = dir_ / "in", out = dir_ / "out";
+  fs::create_directories(in);
+  fs::create_directories(out);
+  for (const char* name : {"a", "b"}) {
+    WriteColor(in / (std::string(name) + "_rgb.png"), {rgb, ColorEncoding::kSrgb});
+    WriteDepth(in / (std::string(name) + "_depth.exr"), depth);
+  }
+  fs::create_symlink(dir_ / "missing" / "b.exr", out / "b_est_depth.exr");
+  DepthEvalOptions options;
+  options.folder = in;
+  options.output = out;
+  const std::string message = ErrorMessage([&] { RunDepthEval(options); });
+  EXPECT_NE(message.find("b_est_depth.exr"), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(out / "a_est_depth.exr"));
+  EXPECT_FALSE(fs::exists(out / "report.md"));
+  // What was there before stays.
+  EXPECT_TRUE(fs::is_symlink(out / "b_est_depth.exr"));
+  EXPECT_TRUE(fs::is_directory(out));
+}
+
+// A pair folder dir/in with a_top.png and a_bottom.png of `width` x `height`.
+PairsEvalOptions PairFolder(const fs::path& dir, int width, int height) {
+  PairsEvalOptions options;
+  options.folder = dir / "in";
+  options.output = dir / "out";
+  fs::create_directories(options.folder);
+  for (const char* name : {"a_top.png", "a_bottom.png"}) {
+    WriteColor(options.folder / name, {RandomImage(width, height, 6), ColorEncoding::kSrgb});
+  }
+  return options;
+}
+
+TEST_F(EvalExternalTest, PairsEvalChecksPixelsAndWeightsBeforeCreatingTheReport) {
+  PairsEvalOptions options = PairFolder(dir_, 64, 32);
+  // Weights that do not exist (or are not weights) are found before the report folder is made.
+  options.weights = dir_ / "no_such_weights.pt";
+  std::string message = ErrorMessage([&] { RunPairsEval(options); });
+  EXPECT_NE(message.find("no_such_weights.pt"), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(options.output));
+  options.weights = options.folder / "a_top.png";
+  EXPECT_FALSE(ErrorMessage([&] { RunPairsEval(options); }).empty());
+  EXPECT_FALSE(fs::exists(options.output));
+  // A bottom (or top) image cut short is found from its pixels, not only its header.
+  options.weights.clear();
+  for (const char* name : {"a_bottom.png", "a_top.png"}) {
+    fs::remove_all(options.folder);
+    options = PairFolder(dir_, 64, 32);
+    const fs::path cut = options.folder / name;
+    fs::resize_file(cut, fs::file_size(cut) / 2);
+    message = ErrorMessage([&] { RunPairsEval(options); });
+    EXPECT_NE(message.find(name), std::string::npos) << message;
+    EXPECT_NE(message.find(std::string("cannot read ") +
+                           (name == std::string("a_top.png") ? "top" : "bottom") + " image"),
+              std::string::npos)
+        << message;
+    EXPECT_FALSE(fs::exists(options.output)) << name;
+  }
+}
+
+TEST_F(EvalExternalTest, PairsEvalRefusesPanoramasTooSmallToAdapt) {
+  PairsEvalOptions options = PairFolder(dir_, 6, 3);
+  options.weights = dir_ / "no_such_weights.pt";
+  const std::string message = ErrorMessage([&] { RunPairsEval(options); });
+  EXPECT_NE(message.find("is 6x3, too small"), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(options.output));
+  // 8x4 passes the size checks: the next error is the missing weights.
+  fs::remove_all(options.folder);
+  options = PairFolder(dir_, 8, 4);
+  options.weights = dir_ / "no_such_weights.pt";
+  EXPECT_NE(ErrorMessage([&] { RunPairsEval(options); }).find("no_such_weights.pt"),
+            std::string::npos);
+}
+
 TEST_F(EvalExternalTest, OptionChecks) {
   DepthEvalOptions depth;
   depth.folder = dir_;
@@ -315,12 +490,28 @@ TEST_F(EvalExternalTest, OptionChecks) {
   depth.capture_height_m.reset();
   depth.capture_heights_m = {{"a", std::nan("")}};
   EXPECT_NE(ErrorMessage([&] { depth.Check(); }).find("--capture-height-m a"), std::string::npos);
+  depth.capture_heights_m.clear();
+  // --max-depth: the value is in the message (the command line leaves the check to Check()).
+  for (const double bad : {0.0, -1.0, kNan, kInf}) {
+    depth.max_depth_m = bad;
+    const std::string message = ErrorMessage([&] { depth.Check(); });
+    EXPECT_NE(message.find("--max-depth must be a positive number of metres, got "),
+              std::string::npos)
+        << message;
+  }
+  depth.max_depth_m = 0.0;
+  EXPECT_NE(ErrorMessage([&] { depth.Check(); }).find("got 0"), std::string::npos);
   PairsEvalOptions pairs;
   pairs.folder = dir_;
   pairs.output = dir_ / "out";
   EXPECT_NO_THROW(pairs.Check());
   pairs.max_row_shift = -1;
   EXPECT_NE(ErrorMessage([&] { pairs.Check(); }).find("--max-row-shift"), std::string::npos);
+  pairs.max_row_shift = 40;
+  for (const double bad : {0.0, -1.0, kNan, kInf}) {
+    pairs.capture_height_m = bad;
+    EXPECT_NE(ErrorMessage([&] { pairs.Check(); }).find("--capture-height-m"), std::string::npos);
+  }
   EXPECT_EQ(ParseDepthConvention("matterport"), DepthConvention::kMatterport);
   EXPECT_FALSE(ParseDepthConvention("furlong").has_value());
   for (const DepthConvention c :

@@ -99,10 +99,11 @@ void RegisterEvalDepthCommand(CLI::App& eval) {
                   "Units of every integer depth file, overriding the name suffixes: mm, stanford, "
                   "matterport or relative (float files are metres unless relative)")
       ->check(CLI::IsMember({"mm", "stanford", "matterport", "relative"}));
+  // --max-depth and --capture-height-m are checked by the options' Check(), not by
+  // CLI::PositiveNumber, whose message spells out the largest double in 300 digits.
   cmd->add_option("--max-depth", args->options.max_depth_m,
                   "True depth at or above this many metres is invalid and left out (e.g. "
                   "Matterport3D's 1e10 marker); not applied to relative depth")
-      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--capture-height-m", args->heights,
                   "Camera height above the floor in metres, as NAME=H for one panorama "
@@ -151,11 +152,11 @@ void RegisterEvalPairsCommand(CLI::App& eval) {
                   "way")
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();
+  // Checked by PairsEvalOptions::Check (see --max-depth of eval depth).
   cmd->add_option("--capture-height-m", options->capture_height_m,
                   "Camera height of the top images above the floor, metres: scale the estimated "
                   "depth by the floor fit (as adapt --capture-height-m; a failed fit falls back to "
-                  "the network's scale, with a warning); default: the network's own scale")
-      ->check(CLI::PositiveNumber);
+                  "the network's scale, with a warning); default: the network's own scale");
   cmd->callback([options, &eval] {
     RejectDatasetOptions(eval, "pairs");
     const PairsEvalResult result = RunPairsEval(*options);

@@ -95,8 +95,11 @@ void AdaptOptions::Check() const {
   }
   for (const PerspectiveCamera& camera : perspectives) camera.Check();
   if (method == AdaptMethod::kParallax &&
-      (!ldi_out.empty() || !labels.empty() || !export_glb.empty())) {
-    throw Error("--labels, --ldi-out and --export-glb need --method ldi");
+      (!ldi_out.empty() || !labels.empty() || !boundary.empty() || !export_glb.empty())) {
+    throw Error("--labels, --boundary, --ldi-out and --export-glb need --method ldi");
+  }
+  if (!boundary.empty() && depth.empty()) {
+    throw Error("--boundary needs --depth (estimated depth comes with its own boundary map)");
   }
   if (!export_glb.empty()) {
     if (!capture_height_m) {
@@ -244,6 +247,37 @@ LabelMap LoadAdaptLabels(const fs::path& labels, int width, int height) {
   return map;
 }
 
+ImageF LoadBoundaryMap(const fs::path& path, int width, int height) {
+  if (path.empty()) return {};
+  CheckInputFile(path, "boundary map");
+  const ImageF rgb = ReadColor(path).rgb;  // Grey files come as three equal channels.
+  ImageF map(rgb.width(), rgb.height(), 1);
+  for (int y = 0; y < rgb.height(); ++y) {
+    for (int x = 0; x < rgb.width(); ++x) {
+      const float* p = rgb.pixel(x, y);
+      if (p[0] != p[1] || p[1] != p[2]) {
+        throw Error(path.string() + ": a boundary map must be grey (pixel " + std::to_string(x) +
+                    "," + std::to_string(y) + " has different colour channels)");
+      }
+      if (!(p[0] >= 0.0f && p[0] <= 1.0f)) {
+        throw Error(path.string() + ": a boundary map holds probabilities in [0, 1], got " +
+                    std::to_string(p[0]));
+      }
+      map.at(x, y) = p[0];
+    }
+  }
+  if (map.width() != width || map.height() != height) {
+    if (map.width() != 2 * map.height()) {
+      throw Error(path.string() + ": boundary map is " + SizeText(map.width(), map.height()) +
+                  " but the panorama is " + SizeText(width, height));
+    }
+    spdlog::warn("{}: boundary map is {}, resized to the panorama's {}", path.string(),
+                 SizeText(map.width(), map.height()), SizeText(width, height));
+    map = ResizeEquirect(map, width, height);
+  }
+  return map;
+}
+
 void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const ViewOutputs& outputs,
                       std::vector<fs::path>* written) {
   ScopedTimer timer("write outputs");
@@ -360,6 +394,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
   CheckInputFile(options.input, "input panorama");
   if (!options.depth.empty()) CheckInputFile(options.depth, "depth map");
   if (!options.labels.empty()) CheckInputFile(options.labels, "label map");
+  if (!options.boundary.empty()) CheckInputFile(options.boundary, "boundary map");
   std::vector<fs::path> outputs = {options.output};
   if (!options.labels_out.empty()) outputs.push_back(options.labels_out);
   if (!options.estimated_depth_out.empty()) outputs.push_back(options.estimated_depth_out);
@@ -374,13 +409,14 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     outputs.push_back(PerspectiveOutputPath(options.output, camera));
   }
   for (size_t i = 0; i < outputs.size(); ++i) {
-    CheckOutputPath(outputs[i], {options.input, options.depth, options.labels});
+    CheckOutputPath(outputs[i], {options.input, options.depth, options.labels, options.boundary});
     for (size_t j = 0; j < i; ++j) {
       if (outputs[i] == outputs[j]) throw Error(outputs[i].string() + ": given as two outputs");
     }
   }
   if (!options.ldi_out.empty()) {
-    CheckOutputPath(options.ldi_out, {options.input, options.depth, options.labels},
+    CheckOutputPath(options.ldi_out,
+                    {options.input, options.depth, options.labels, options.boundary},
                     OutputKind::kFolder);
     CheckLdiOutput(options.ldi_out);
   }
@@ -431,6 +467,10 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
   if (options.method == AdaptMethod::kLdi && !options.labels.empty()) {
     inputs.labels =
         LoadAdaptLabels(options.labels, inputs.color.rgb.width(), inputs.color.rgb.height());
+  }
+  if (!options.boundary.empty()) {
+    inputs.boundary =
+        LoadBoundaryMap(options.boundary, inputs.color.rgb.width(), inputs.color.rgb.height());
   }
   if (!options.labels_out.empty() && !inputs.labels.empty()) {
     WriteLabels(options.labels_out, inputs.labels);

@@ -34,6 +34,9 @@ struct AdaptOptions {
   double shift_m = 0.0;          // Eye shift dy in metres, positive = up.
   AdaptMethod method = AdaptMethod::kLdi;
   std::filesystem::path labels;  // Optional semantic labels (uint8 PNG) guiding the LDI's edges.
+  // Optional occlusion-boundary map of the input (`estimate --boundary-out`), with `depth` only:
+  // estimated depth brings its own.
+  std::filesystem::path boundary;
   InpainterKind inpainter = InpainterKind::kLearned;  // How the LDI fills hidden regions.
   std::string models_dir;  // Folder of the networks' weights; empty = the shipped models/.
   // Depth network weight file used when depth is estimated; empty = depth_net.pt in models_dir.
@@ -116,6 +119,12 @@ struct AdaptInputs {
 // Reads optional semantic labels for a panorama of size w x h (empty path = none); a 2:1 map of
 // another size is resampled by nearest neighbour.
 LabelMap LoadAdaptLabels(const std::filesystem::path& labels, int width, int height);
+
+// Reads an occlusion-boundary probability map (`estimate --boundary-out`: grey PNG, 255 = 1; or
+// a one-value-per-pixel float EXR in [0, 1]) for a panorama of width x height (empty path =
+// none); a 2:1 map of another size is resampled bilinearly. Throws Error for a colour image,
+// values outside [0, 1] or another aspect.
+ImageF LoadBoundaryMap(const std::filesystem::path& path, int width, int height);
 
 // A rendered view and the files it goes to: the panorama at `output` (resized to width x
 // height when non-zero), optional hole mask and depth, and perspective views next to it.

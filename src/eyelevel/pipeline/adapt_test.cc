@@ -256,6 +256,16 @@ TEST(AdaptTest, OptionsAreChecked) {
   EXPECT_THROW(options.Check(), Error);
   options.method = AdaptMethod::kLdi;
   EXPECT_NO_THROW(options.Check());
+  // A boundary map goes with a depth file and the LDI.
+  options.boundary = "b.png";
+  EXPECT_NO_THROW(options.Check());
+  options.method = AdaptMethod::kParallax;
+  EXPECT_THROW(options.Check(), Error);
+  options.method = AdaptMethod::kLdi;
+  options.depth.clear();
+  EXPECT_THROW(options.Check(), Error);
+  options.depth = "d.exr";
+  options.boundary.clear();
   // The inspection sheet is a PNG with tiles of an even width in 16..4096.
   options.inspect_out = "sheet.jpg";
   EXPECT_THROW(options.Check(), Error);

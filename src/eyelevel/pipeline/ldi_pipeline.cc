@@ -43,18 +43,22 @@ LdiBuildReport RunLdiBuild(const LdiBuildRunOptions& options) {
   options.Check();
   CheckInputFile(options.input, "input panorama");
   CheckInputFile(options.depth, "depth map");
-  CheckOutputPath(options.output, {options.input, options.depth, options.labels},
-                  OutputKind::kFolder);
+  const std::vector<fs::path> inputs_given{options.input, options.depth, options.labels,
+                                           options.boundary};
+  CheckOutputPath(options.output, inputs_given, OutputKind::kFolder);
   CheckLdiOutput(options.output);
   if (!options.edges_out.empty()) {
     if (LowerExtension(options.edges_out) != ".png") {
       throw Error(options.edges_out.string() + ": the edge map must be a .png file");
     }
-    CheckOutputPath(options.edges_out, {options.input, options.depth, options.labels});
+    CheckOutputPath(options.edges_out, inputs_given);
   }
   AdaptInputs inputs = LoadAdaptInputs(options.input, options.depth, options.depth_read);
   inputs.labels =
       LoadAdaptLabels(options.labels, inputs.color.rgb.width(), inputs.color.rgb.height());
+  inputs.boundary =
+      LoadBoundaryMap(options.boundary, inputs.color.rgb.width(), inputs.color.rgb.height());
+  const ImageF* boundary = inputs.boundary.empty() ? nullptr : &inputs.boundary;
   InpainterOptions inpainter_options;
   inpainter_options.models_dir = options.models_dir;
   const std::unique_ptr<Inpainter> inpainter = MakeInpainter(options.inpainter, inpainter_options);
@@ -62,7 +66,7 @@ LdiBuildReport RunLdiBuild(const LdiBuildRunOptions& options) {
   const Ldi ldi = [&] {
     ScopedTimer timer("build LDI (" + std::string(inpainter->name()) + ")");
     return BuildLdi(inputs.color, inputs.depth, inputs.labels.empty() ? nullptr : &inputs.labels,
-                    nullptr, *inpainter, options.build, &report.stats);
+                    nullptr, *inpainter, options.build, &report.stats, boundary);
   }();
   LdiMetadata meta;
   meta.source = options.input.string();
@@ -76,7 +80,7 @@ LdiBuildReport RunLdiBuild(const LdiBuildRunOptions& options) {
   if (!options.edges_out.empty()) {
     const Discontinuities disc =
         FindDiscontinuities(inputs.depth, inputs.labels.empty() ? nullptr : &inputs.labels, nullptr,
-                            options.build.discontinuities);
+                            options.build.discontinuities, boundary);
     const int w = ldi.width(), h = ldi.height();
     ImageU8 map(w, h, 1, 0);
     for (size_t i = static_cast<size_t>(w) * h; i < ldi.num_samples(); ++i) {

@@ -19,6 +19,9 @@ struct LdiBuildRunOptions {
   std::filesystem::path depth;   // Its radial depth map.
   DepthReadOptions depth_read;   // How integer depth files convert to metres.
   std::filesystem::path labels;  // Optional semantic labels guiding the edges.
+  // Optional occlusion-boundary map (`estimate --boundary-out`, see LoadBoundaryMap): with the
+  // labels, depth jumps inside one class are cut where it fires, as `adapt` does.
+  std::filesystem::path boundary;
   std::filesystem::path output;  // The LDI folder to write (SCENE.ldi).
   InpainterKind inpainter = InpainterKind::kLearned;
   std::string models_dir;                  // Learned weights; empty = the shipped models/.

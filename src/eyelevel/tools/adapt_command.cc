@@ -66,6 +66,10 @@ void RegisterAdaptCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--labels", o.labels,
                   "Semantic labels (uint8 PNG, DESIGN.md classes) guiding the LDI's depth edges");
+  cmd->add_option("--boundary", o.boundary,
+                  "With --depth and --labels: the occlusion-boundary map of the panorama (grey "
+                  "PNG, 255 = 1, as `eyelevel estimate --boundary-out` writes it); depth jumps "
+                  "within one class are cut where it fires, as with estimated depth");
   cmd->add_option("--models", o.models_dir,
                   "Folder with the networks' weights (depth network and learned inpainter; "
                   "default: the shipped models/)");

@@ -59,6 +59,10 @@ void RegisterLdiBuild(CLI::App* ldi) {
   cmd->add_option("--labels", o.labels,
                   "Semantic labels (uint8 PNG, DESIGN.md classes): depth edges are cut only "
                   "where the class changes; without it, depth alone decides");
+  cmd->add_option("--boundary", o.boundary,
+                  "With --labels: the occlusion-boundary map of the panorama (grey PNG, 255 = 1, "
+                  "as `eyelevel estimate --boundary-out` writes it); depth jumps within one class "
+                  "are also cut where it fires, as `adapt` does with estimated depth");
   cmd->add_option("--inpaint", args->inpaint,
                   "Inpainter of the hidden layers: learned (partial-conv U-Nets), exemplar "
                   "(PatchMatch) or diffusion (Telea)")

@@ -45,6 +45,20 @@ void CheckPanoramaShape(const fs::path& path, int w, int h) {
   }
 }
 
+// Whether the map `what` read from `path` (map_w x map_h) must be resized to the panorama's
+// width x height: a 2:1 map of another size is, with a warning; another aspect throws Error.
+bool NeedsResize(const fs::path& path, const std::string& what, int map_w, int map_h, int width,
+                 int height) {
+  if (map_w == width && map_h == height) return false;
+  if (map_w != 2 * map_h) {
+    throw Error(path.string() + ": " + what + " is " + SizeText(map_w, map_h) +
+                " but the panorama is " + SizeText(width, height));
+  }
+  spdlog::warn("{}: {} is {}, resized to the panorama's {}", path.string(), what,
+               SizeText(map_w, map_h), SizeText(width, height));
+  return true;
+}
+
 }  // namespace
 
 AdaptMethod ParseAdaptMethod(const std::string& name) {
@@ -235,13 +249,7 @@ LabelMap LoadAdaptLabels(const fs::path& labels, int width, int height) {
   if (labels.empty()) return {};
   CheckInputFile(labels, "label map");
   LabelMap map = ReadLabels(labels);
-  if (map.width() != width || map.height() != height) {
-    if (map.width() != 2 * map.height()) {
-      throw Error(labels.string() + ": label map is " + SizeText(map.width(), map.height()) +
-                  " but the panorama is " + SizeText(width, height));
-    }
-    spdlog::warn("{}: label map is {}, resized to the panorama's {}", labels.string(),
-                 SizeText(map.width(), map.height()), SizeText(width, height));
+  if (NeedsResize(labels, "label map", map.width(), map.height(), width, height)) {
     map = ResizeNearest(map, width, height);
   }
   return map;
@@ -266,13 +274,7 @@ ImageF LoadBoundaryMap(const fs::path& path, int width, int height) {
       map.at(x, y) = p[0];
     }
   }
-  if (map.width() != width || map.height() != height) {
-    if (map.width() != 2 * map.height()) {
-      throw Error(path.string() + ": boundary map is " + SizeText(map.width(), map.height()) +
-                  " but the panorama is " + SizeText(width, height));
-    }
-    spdlog::warn("{}: boundary map is {}, resized to the panorama's {}", path.string(),
-                 SizeText(map.width(), map.height()), SizeText(width, height));
+  if (NeedsResize(path, "boundary map", map.width(), map.height(), width, height)) {
     map = ResizeEquirect(map, width, height);
   }
   return map;

@@ -7,12 +7,14 @@
 #include <exception>
 #include <memory>
 #include <mutex>
+#include <vector>
 
 #include <exiv2/exiv2.hpp>
 
 #include "eyelevel/depth/level.h"
 #include "eyelevel/util/error.h"
 #include "eyelevel/util/fs.h"
+#include "eyelevel/util/log.h"
 
 namespace eyelevel {
 namespace {
@@ -30,8 +32,17 @@ void InitialiseExiv2() {
     // exiv2 prints its warnings (e.g. about unusual JPEG segments) to stderr by default.
     Exiv2::LogMsg::setLevel(Exiv2::LogMsg::mute);
     Exiv2::XmpParser::initialize();
+    Exiv2::XmpProperties::registerNs(kEyeLevelXmpNamespace, "eyelevel");
   });
 }
+
+// exiv2 0.27 returns a std::auto_ptr; hold the image in a unique_ptr instead.
+std::unique_ptr<Exiv2::Image> OpenImage(const std::filesystem::path& path) {
+  return std::unique_ptr<Exiv2::Image>(Exiv2::ImageFactory::open(path.string()).release());
+}
+
+// `value` as XMP text, to 9 significant digits (so that 1.2 - 1.4 is written -0.2).
+std::string NumberText(double value) { return fmt::format("{:.9g}", value); }
 
 // Trimmed text of an XMP property, or nullopt when the file lacks it.
 std::optional<std::string> XmpText(const Exiv2::XmpData& xmp, const char* key) {
@@ -75,8 +86,7 @@ std::optional<PanoPose> ReadPanoPose(const std::filesystem::path& path) {
   const std::lock_guard<std::mutex> lock(Exiv2Mutex());
   PanoPose pose;
   try {
-    // exiv2 0.27 returns a std::auto_ptr; hold the image in a unique_ptr instead.
-    std::unique_ptr<Exiv2::Image> image(Exiv2::ImageFactory::open(path.string()).release());
+    const std::unique_ptr<Exiv2::Image> image = OpenImage(path);
     image->readMetadata();
     const Exiv2::XmpData& xmp = image->xmpData();
     if (xmp.empty()) return std::nullopt;
@@ -95,6 +105,79 @@ std::optional<PanoPose> ReadPanoPose(const std::filesystem::path& path) {
   }
   if (pose.projection_type.empty() && !pose.heading_deg && !pose.HasTilt()) return std::nullopt;
   return pose;
+}
+
+void WritePanoMetadata(const std::filesystem::path& path, const PanoOutputMetadata& meta) {
+  const std::string ext = LowerExtension(path);
+  if (ext != ".jpg" && ext != ".jpeg" && ext != ".png") {
+    throw Error(path.string() + ": panorama metadata is written to JPEG and PNG files only");
+  }
+  InitialiseExiv2();
+  const std::lock_guard<std::mutex> lock(Exiv2Mutex());
+  // What the source carries, if exiv2 can read it: its metadata is a courtesy, not an input.
+  Exiv2::ExifData exif;
+  std::vector<Exiv2::byte> icc;  // Empty: none.
+  if (!meta.source.empty()) {
+    try {
+      const std::unique_ptr<Exiv2::Image> source = OpenImage(meta.source);
+      source->readMetadata();
+      exif = source->exifData();
+      if (source->iccProfileDefined()) {
+        const Exiv2::DataBuf* profile = source->iccProfile();
+        icc.assign(profile->pData_, profile->pData_ + profile->size_);
+      }
+    } catch (const std::exception& e) {
+      spdlog::debug("{}: its EXIF and ICC profile are not carried over: {}", meta.source.string(),
+                    e.what());
+      exif.clear();
+      icc.clear();
+    }
+  }
+  try {
+    const std::unique_ptr<Exiv2::Image> image = OpenImage(path);
+    image->readMetadata();
+    if (!exif.empty()) {
+      Exiv2::ExifThumb(exif).erase();
+      for (const char* key : {"Exif.Photo.PixelXDimension", "Exif.Photo.PixelYDimension"}) {
+        const auto it = exif.findKey(Exiv2::ExifKey(key));
+        if (it != exif.end()) exif.erase(it);
+      }
+      exif["Exif.Photo.PixelXDimension"] = static_cast<uint32_t>(meta.width);
+      exif["Exif.Photo.PixelYDimension"] = static_cast<uint32_t>(meta.height);
+      image->setExifData(exif);
+    }
+    if (!icc.empty()) {
+      Exiv2::DataBuf profile(icc.data(), static_cast<long>(icc.size()));
+      image->setIccProfile(profile, true);
+    }
+    Exiv2::XmpData xmp = image->xmpData();
+    xmp["Xmp.GPano.ProjectionType"] = "equirectangular";
+    xmp["Xmp.GPano.UsePanoramaViewer"] = "True";
+    xmp["Xmp.GPano.FullPanoWidthPixels"] = std::to_string(meta.width);
+    xmp["Xmp.GPano.FullPanoHeightPixels"] = std::to_string(meta.height);
+    xmp["Xmp.GPano.CroppedAreaImageWidthPixels"] = std::to_string(meta.width);
+    xmp["Xmp.GPano.CroppedAreaImageHeightPixels"] = std::to_string(meta.height);
+    xmp["Xmp.GPano.CroppedAreaLeftPixels"] = "0";
+    xmp["Xmp.GPano.CroppedAreaTopPixels"] = "0";
+    if (meta.pose) {
+      if (meta.pose->heading_deg) {
+        xmp["Xmp.GPano.PoseHeadingDegrees"] = NumberText(*meta.pose->heading_deg);
+      }
+      if (meta.pose->pitch_deg)
+        xmp["Xmp.GPano.PosePitchDegrees"] = NumberText(*meta.pose->pitch_deg);
+      if (meta.pose->roll_deg) xmp["Xmp.GPano.PoseRollDegrees"] = NumberText(*meta.pose->roll_deg);
+    }
+    if (meta.capture_height_m) {
+      xmp["Xmp.eyelevel.CaptureHeightMeters"] = NumberText(*meta.capture_height_m);
+    }
+    if (meta.eye_height_m) xmp["Xmp.eyelevel.EyeHeightMeters"] = NumberText(*meta.eye_height_m);
+    xmp["Xmp.eyelevel.EyeShiftMeters"] = NumberText(meta.shift_m);
+    if (!meta.method.empty()) xmp["Xmp.eyelevel.Method"] = meta.method;
+    image->setXmpData(xmp);
+    image->writeMetadata();
+  } catch (const std::exception& e) {
+    throw Error(path.string() + ": cannot write the panorama metadata: " + e.what());
+  }
 }
 
 }  // namespace eyelevel

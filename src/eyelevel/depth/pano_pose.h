@@ -1,6 +1,7 @@
 // Google Photo Sphere XMP (GPano namespace) of a panorama file: its projection and the camera pose
 // the capture device recorded, read with exiv2 (JPEG, PNG, WebP, TIFF and the other formats exiv2
-// knows). The exiv2 headers stay in pano_pose.cc.
+// knows); and the metadata EyeLevel writes on the panoramas it makes. The exiv2 headers stay in
+// pano_pose.cc.
 #pragma once
 
 #include <filesystem>
@@ -35,5 +36,31 @@ struct PanoPose {
 // naming the file when it is missing or unreadable, its format is unknown to exiv2, or an angle is
 // not a number or out of its range. Thread-safe; exiv2's own warnings are muted.
 std::optional<PanoPose> ReadPanoPose(const std::filesystem::path& path);
+
+// The XMP namespace of EyeLevel's own properties (prefix "eyelevel").
+inline constexpr const char* kEyeLevelXmpNamespace = "https://eyelevel.invalid/ns/xmp/1.0/";
+
+// What EyeLevel records in an equirect panorama it writes (WritePanoMetadata).
+struct PanoOutputMetadata {
+  int width = 0;   // The output's size: GPano full panorama = cropped area, at offset 0, 0.
+  int height = 0;  //
+  // The capture's GPano pose, carried over: outputs are in the capture's frame (adapt levels,
+  // shifts and un-levels), so its heading, pitch and roll still hold.
+  std::optional<PanoPose> pose;
+  std::optional<double> capture_height_m;  // eyelevel:CaptureHeightMeters, when known.
+  std::optional<double> eye_height_m;      // eyelevel:EyeHeightMeters, when known.
+  double shift_m = 0.0;                    // eyelevel:EyeShiftMeters (positive = up).
+  std::string method;                      // eyelevel:Method, e.g. "ldi (learned)".
+  // Input whose EXIF and ICC profile are carried over (empty: none). EXIF pixel dimensions are
+  // set to the output's and the EXIF thumbnail is dropped (it shows the input).
+  std::filesystem::path source;
+};
+
+// Writes Photo Sphere XMP (GPano:ProjectionType equirectangular, UsePanoramaViewer, the full and
+// cropped sizes, the pose when known, and the eyelevel: properties above) into the JPEG or PNG
+// `path`, in place, and carries the EXIF and ICC profile of `meta.source` over. Metadata that a
+// source holds but exiv2 cannot read is left out (logged at debug level), never an error. Throws
+// Error when `path` is not a JPEG or PNG or cannot be rewritten. Thread-safe.
+void WritePanoMetadata(const std::filesystem::path& path, const PanoOutputMetadata& meta);
 
 }  // namespace eyelevel

@@ -169,14 +169,18 @@ fs::path PerspectiveOutputPath(const fs::path& output, const PerspectiveCamera& 
          (output.stem().string() + "_" + camera.Tag() + output.extension().string());
 }
 
+std::optional<PanoPose> ReadPanoPoseIfAny(const fs::path& path) {
+  try {
+    return ReadPanoPose(path);
+  } catch (const Error& e) {
+    spdlog::debug("{}: no Photo Sphere pose read ({})", path.string(), e.what());
+    return std::nullopt;
+  }
+}
+
 std::optional<Eigen::Matrix3d> FindLeveling(const fs::path& input,
                                             const std::optional<FloorFit>& floor) {
-  std::optional<PanoPose> pose;
-  try {
-    pose = ReadPanoPose(input);
-  } catch (const Error& e) {
-    spdlog::debug("{}: no Photo Sphere pose read ({})", input.string(), e.what());
-  }
+  const std::optional<PanoPose> pose = ReadPanoPoseIfAny(input);
   double pitch = 0.0, roll = 0.0;
   std::string source;
   Eigen::Matrix3d rotation;
@@ -287,7 +291,19 @@ void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const Vie
   const int h = outputs.height > 0 ? outputs.height : view.color.height();
   const bool resize = w != view.color.width() || h != view.color.height();
   const ImageF color = resize ? ResizeEquirect(view.color, w, h) : view.color;
-  WriteColor(outputs.output, {color, encoding}, false, outputs.jpeg_quality);
+  const std::string ext = LowerExtension(outputs.output);
+  if (outputs.metadata && ext != ".exr") {
+    // The metadata goes into the temporary file, so the output still appears whole or not at all.
+    PanoOutputMetadata meta = *outputs.metadata;
+    meta.width = w;
+    meta.height = h;
+    WriteAtomically(outputs.output, [&](const fs::path& temp) {
+      WriteColor(temp, {color, encoding}, false, outputs.jpeg_quality);
+      WritePanoMetadata(temp, meta);
+    });
+  } else {
+    WriteColor(outputs.output, {color, encoding}, false, outputs.jpeg_quality);
+  }
   written->push_back(outputs.output);
   if (!outputs.hole_mask_out.empty()) {
     WriteMask(outputs.hole_mask_out, resize ? ResizeNearest(view.hole_mask, w, h) : view.hole_mask);
@@ -571,7 +587,17 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
 
   ViewOutputs outputs_spec{options.output,        options.width,     options.height,
                            options.hole_mask_out, options.depth_out, options.perspectives,
-                           options.jpeg_quality};
+                           options.jpeg_quality,  std::nullopt};
+  PanoOutputMetadata meta;
+  meta.pose = ReadPanoPoseIfAny(options.input);
+  meta.capture_height_m = options.capture_height_m;
+  if (options.capture_height_m) meta.eye_height_m = *options.capture_height_m + options.shift_m;
+  meta.shift_m = options.shift_m;
+  meta.method = options.method == AdaptMethod::kParallax
+                    ? "parallax"
+                    : "ldi (" + std::string(InpainterKindName(options.inpainter)) + ")";
+  meta.source = options.input;
+  outputs_spec.metadata = meta;
   std::vector<fs::path> written;
   WriteAdaptedView(view, inputs.color.encoding, outputs_spec, &written);
   report.written.insert(report.written.begin(), written.begin(), written.end());

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "eyelevel/depth/floor_fit.h"
+#include "eyelevel/depth/pano_pose.h"
 #include "eyelevel/export/ldi_mesh.h"
 #include "eyelevel/geometry/perspective.h"
 #include "eyelevel/image/io.h"
@@ -141,6 +142,9 @@ struct ViewOutputs {
   std::filesystem::path depth_out;
   std::vector<PerspectiveCamera> perspectives;
   int jpeg_quality = 95;
+  // Photo Sphere XMP and the source's EXIF / ICC for a JPEG or PNG panorama output (its size is
+  // filled in); nullopt = none.
+  std::optional<PanoOutputMetadata> metadata;
 };
 // Writes `view` (colour in `encoding`) to the outputs, atomically; appends the paths written.
 void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const ViewOutputs& outputs,
@@ -168,6 +172,10 @@ struct InspectionInputs {
   const ImageU8* hole_mask = nullptr;  // 1 (or 255) where the shift disoccluded.
 };
 ImageF InspectionSheet(const InspectionInputs& inputs, int tile_width);
+
+// The GPano pose of `path`, or nullopt when it has none or exiv2 cannot read the file (an EXR,
+// a damaged header): the pose is optional information, never a reason to fail.
+std::optional<PanoPose> ReadPanoPoseIfAny(const std::filesystem::path& path);
 
 // Tilts below these are left alone: any XMP pose, and floor fits of network depth (whose normals
 // are a degree or two off on level captures).

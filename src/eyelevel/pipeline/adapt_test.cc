@@ -134,6 +134,23 @@ TEST(AdaptTest, TiltedCaptureWithPhotoSpherePoseIsLevelledForTheShift) {
   EXPECT_GT(levelled, Psnr(ReadColor(dir / "tilted.png").rgb, tilted_truth) + 5.0);
   // Without a pose and without estimated depth nothing is levelled.
   EXPECT_FALSE(FindLeveling(dir / "depth.exr", std::nullopt).has_value());
+  // The output is in the capture's frame again, and says so: the input's pose, as Photo Sphere
+  // XMP, with the shift and the method in EyeLevel's own properties.
+  const std::optional<PanoPose> pose = ReadPanoPose(dir / "out.png");
+  ASSERT_TRUE(pose.has_value());
+  EXPECT_EQ(pose->projection_type, "equirectangular");
+  EXPECT_EQ(pose->pitch_deg, 8.0);
+  EXPECT_EQ(pose->roll_deg, -5.0);
+  std::unique_ptr<Exiv2::Image> out(Exiv2::ImageFactory::open((dir / "out.png").string()));
+  out->readMetadata();
+  const Exiv2::XmpData& xmp = out->xmpData();
+  const auto value = [&](const char* key) {
+    const auto it = xmp.findKey(Exiv2::XmpKey(key));
+    return it == xmp.end() ? std::string("(absent)") : it->toString();
+  };
+  EXPECT_EQ(value("Xmp.eyelevel.EyeShiftMeters"), "0.25");
+  EXPECT_EQ(value("Xmp.eyelevel.Method"), "parallax");
+  EXPECT_EQ(value("Xmp.GPano.FullPanoWidthPixels"), "256");
 }
 
 // Pixels of tile `index` (0-based, 2 columns) of an inspection sheet with tiles tile_w wide

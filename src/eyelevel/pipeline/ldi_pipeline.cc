@@ -190,6 +190,21 @@ LdiRenderReport RunLdiRender(const LdiRenderRunOptions& options) {
     CheckEyeShift(shift);
     jobs.emplace_back(shift, options.views);
   }
+  // Every panorama carries Photo Sphere XMP, and the source's EXIF, ICC and pose when the file
+  // the LDI was built from is still there.
+  PanoOutputMetadata pano;
+  std::error_code ec;
+  if (!meta.source.empty() && fs::is_regular_file(meta.source, ec)) {
+    pano.source = meta.source;
+    pano.pose = ReadPanoPoseIfAny(meta.source);
+  }
+  pano.capture_height_m = capture;
+  pano.method = "ldi (" + meta.inpainter + ")";
+  for (auto& [shift, v] : jobs) {
+    v.metadata = pano;
+    v.metadata->shift_m = shift;
+    if (capture) v.metadata->eye_height_m = *capture + shift;
+  }
   for (const auto& [shift, v] : jobs) {
     if (std::abs(shift) > meta.max_shift_m + 1e-9 && meta.max_shift_m > 0.0) {
       spdlog::warn(

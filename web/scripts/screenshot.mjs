@@ -41,7 +41,8 @@ async function main() {
     }
     server = await startServer(path.resolve(scenes));
     browser = await launchBrowser();
-    const query = new URLSearchParams({ eye_cm: values['eye-cm'], yaw: values.yaw, pitch: values.pitch, fov: values.fov });
+    // The developer stats (HUD) on, the first-run hint off: the picture shows the whole UI.
+    const query = new URLSearchParams({ eye_cm: values['eye-cm'], yaw: values.yaw, pitch: values.pitch, fov: values.fov, stats: '1', hint: '0' });
     const page = await openViewer(browser.context, `${server.url}/?${query}`, {
       width: Number(values.width),
       height: Number(values.height),

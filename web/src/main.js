@@ -11,6 +11,7 @@ import {
   manifestProblem,
   parseParams,
   sceneRootPosition,
+  vrUnavailableReason,
   yawPitchFromForward,
 } from './params.js';
 import { createUi } from './ui.js';
@@ -33,7 +34,8 @@ const state = {
   fovDeg: params.fovDeg,
   motion: params.motion,
   manifest: null,
-  manifestUrl: null,
+  manifestUrl: null, // absolute URL of the shown scene's manifest
+  scenes: [], // [{name, url}]: the scenes of /scenes/index.json (the picker), url absolute
   triangles: 0,
   dirty: true, // desktop renders only when something changed (or the gyro is on)
   gyro: null, // {alpha, beta, gamma, screen} from deviceorientation, when enabled
@@ -102,6 +104,7 @@ const ui = createUi({
   },
   onEnterVr: () => enterVR(),
   onGyro: (enable) => setGyro(enable),
+  onScene: (url) => setScene(url),
 });
 for (const warning of warnings) ui.warn(warning);
 
@@ -113,7 +116,8 @@ function resize() {
 window.addEventListener('resize', resize);
 
 // ---------------------------------------------------------------------------------------------
-// Scene loading: ?scene=MANIFEST_URL, else the first entry of /scenes/index.json.
+// Scene loading: ?scene=MANIFEST_URL, else the first entry of /scenes/index.json. The listing
+// also fills the scene picker; switching scenes loads the new one before the old one goes.
 async function fetchJson(url, what) {
   let response;
   try {
@@ -129,20 +133,58 @@ async function fetchJson(url, what) {
   }
 }
 
-async function resolveManifestUrl() {
-  if (params.scene) return new URL(params.scene, window.location.href).href;
+// The scenes of /scenes/index.json as [{name, url}]. With ?scene= the listing is optional (a
+// plain static server has none): a failure there gives an empty list.
+async function listScenes() {
   const indexUrl = new URL('/scenes/index.json', window.location.href).href;
-  const index = await fetchJson(indexUrl, 'scene index');
-  const scenes = Array.isArray(index?.scenes) ? index.scenes : [];
-  const first = scenes.find((s) => s && typeof s.manifest === 'string');
-  if (!first) {
+  let index;
+  try {
+    index = await fetchJson(indexUrl, 'scene index');
+  } catch (error) {
+    if (params.scene) return [];
+    throw error;
+  }
+  const entries = Array.isArray(index?.scenes) ? index.scenes : [];
+  const scenes = entries
+    .filter((s) => s && typeof s.manifest === 'string')
+    .map((s) => {
+      const url = new URL(s.manifest, indexUrl).href;
+      return { name: typeof s.name === 'string' && s.name ? s.name : url, url };
+    });
+  if (!params.scene && scenes.length === 0) {
     throw new Error(`no scene to show: ${indexUrl} lists none (export one with "eyelevel export")`);
   }
-  return new URL(first.manifest, indexUrl).href;
+  return scenes;
 }
 
-async function loadScene() {
-  const manifestUrl = await resolveManifestUrl();
+async function resolveManifestUrl() {
+  state.scenes = await listScenes();
+  if (params.scene) return new URL(params.scene, window.location.href).href;
+  return state.scenes[0].url;
+}
+
+// What ?scene= says for a manifest URL: its path on this server, else the whole URL.
+function sceneParam(manifestUrl) {
+  const url = new URL(manifestUrl);
+  return url.origin === window.location.origin ? url.pathname + url.search : url.href;
+}
+
+function disposeScene(object) {
+  object.traverse((node) => {
+    if (!node.isMesh) return;
+    node.geometry.dispose();
+    for (const material of Array.isArray(node.material) ? node.material : [node.material]) {
+      for (const value of Object.values(material)) if (value && value.isTexture) value.dispose();
+      material.dispose();
+    }
+  });
+}
+
+let loadCounter = 0; // the latest loadScene call wins when scenes are switched quickly
+let shownScene = null; // the glTF scene under root
+
+async function loadScene(manifestUrl) {
+  const load = ++loadCounter;
   const manifest = await fetchJson(manifestUrl, 'scene manifest');
   const problem = manifestProblem(manifest);
   if (problem) throw new Error(`scene manifest ${manifestUrl}: ${problem}`);
@@ -162,7 +204,17 @@ async function loadScene() {
     // The sky sits 1000 m out and the layers wrap around the eye: culling by bounding sphere
     // saves nothing here and a wrong sphere would drop a layer.
     object.frustumCulled = false;
+    if (state.monoLayers) object.layers.set(LEFT_EYE_LAYER);
   });
+  if (load !== loadCounter) {
+    disposeScene(gltf.scene); // a later switch overtook this one
+    return false;
+  }
+  if (shownScene) {
+    root.remove(shownScene);
+    disposeScene(shownScene);
+  }
+  shownScene = gltf.scene;
   root.add(gltf.scene);
   state.manifest = manifest;
   state.manifestUrl = manifestUrl;
@@ -171,6 +223,19 @@ async function loadScene() {
   stats.manifestTriangles = typeof manifest.triangles === 'number' ? manifest.triangles : null;
   state.dirty = true;
   ui.sceneLoaded(manifest);
+  return true;
+}
+
+// Switches to the scene with manifest URL `url` (the picker, window.eyelevel.setScene) and records
+// it in the page URL (?scene=) without a new history entry. Resolves once it is drawn.
+async function setScene(url) {
+  const manifestUrl = new URL(url, window.location.href).href;
+  if (!(await loadScene(manifestUrl))) return;
+  const page = new URL(window.location.href);
+  page.searchParams.set('scene', sceneParam(manifestUrl));
+  page.search = page.searchParams.toString().replace(/%2F/gi, '/'); // readable: ?scene=/scenes/a.json
+  window.history.replaceState(window.history.state, '', page.href);
+  await waitFrames(1);
 }
 
 function setMonoLayers(mono) {
@@ -366,6 +431,19 @@ async function xrSupported() {
   }
 }
 
+// Offers "Enter VR", or shows why not (params.js vrUnavailableReason). Checked again when the
+// browser reports a headset connected or disconnected.
+async function checkVr() {
+  const reason = vrUnavailableReason({
+    hasXr: Boolean(navigator.xr),
+    secureContext: window.isSecureContext,
+    immersiveVr: await xrSupported(),
+  });
+  api.vrUnavailable = reason;
+  ui.setVrAvailability(reason);
+  return reason;
+}
+
 async function enterVR() {
   if (renderer.xr.isPresenting) return;
   if (!navigator.xr) throw new Error('WebXR is not available in this browser');
@@ -502,12 +580,14 @@ const api = {
   setHead: () => {
     throw new Error('setHead needs the emulated headset (?emulate=1)');
   },
+  setScene,
   enterVR,
   exitVR,
   waitFrames,
   capture,
   measure,
   xrSupported,
+  vrUnavailable: undefined, // after the check: null, or why "Enter VR" is not offered
 };
 window.eyelevel = api;
 
@@ -521,9 +601,18 @@ async function start() {
     api.emulator = device;
     api.setHead = (pose) => emulator.setHead(device, pose);
   }
-  await loadScene();
+  await loadScene(await resolveManifestUrl());
+  // The picker: the listed scenes, plus the one ?scene= named if it is not among them.
+  if (!state.scenes.some((s) => s.url === state.manifestUrl)) {
+    state.scenes.push({ name: state.manifest.name || sceneParam(state.manifestUrl), url: state.manifestUrl });
+  }
+  ui.setScenes(state.scenes);
   renderer.setAnimationLoop(loop);
-  if (await xrSupported()) ui.showEnterVr();
+  await checkVr();
+  if (navigator.xr && typeof navigator.xr.addEventListener === 'function') {
+    navigator.xr.addEventListener('devicechange', () => checkVr());
+  }
+  ui.showHint();
   await waitFrames(1);
 }
 

@@ -21,6 +21,8 @@ export const DEFAULTS = Object.freeze({
   motion: 'height',
   emulate: false,
   ui: true,
+  stats: false, // the developer stats panel (the HUD)
+  hint: true, // the first-run hint on how to look around (once per browser)
 });
 
 export const EYE_CM_MIN = 100;
@@ -76,6 +78,8 @@ export function parseParams(search) {
   choiceParam('motion', 'motion', MOTIONS);
   flagParam('emulate', 'emulate');
   flagParam('ui', 'ui');
+  flagParam('stats', 'stats');
+  flagParam('hint', 'hint');
   return { params, warnings };
 }
 
@@ -146,6 +150,22 @@ export function fovFromProjection(m) {
     vfovDeg: (Math.atan(top) - Math.atan(bottom)) * deg,
     symmetric: Math.abs(m[8]) < 1e-6 && Math.abs(m[9]) < 1e-6,
   };
+}
+
+// Why "Enter VR" cannot be offered, as the line the panel shows instead of the button; null when
+// it can. `hasXr`: navigator.xr exists; `secureContext`: window.isSecureContext; `immersiveVr`:
+// what navigator.xr.isSessionSupported('immersive-vr') answered. Browsers expose navigator.xr
+// only in a secure context, so a missing navigator.xr on plain http (other than localhost) is
+// reported as the context, not as the browser. Where navigator.xr exists (the browser's, or the
+// IWER emulator's with ?emulate=1), its answer decides.
+export const VR_NEEDS_WEBXR = 'VR needs a WebXR browser (navigator.xr is missing)';
+export const VR_NEEDS_SECURE_CONTEXT = 'VR needs a secure context (https or localhost)';
+export const VR_NO_HEADSET = 'No VR headset found (immersive-vr not supported)';
+
+export function vrUnavailableReason({ hasXr, secureContext, immersiveVr }) {
+  if (!hasXr) return secureContext === false ? VR_NEEDS_SECURE_CONTEXT : VR_NEEDS_WEBXR;
+  if (!immersiveVr) return VR_NO_HEADSET;
+  return null;
 }
 
 // Checks a parsed manifest (the JSON `eyelevel export` writes) and returns a one-line problem, or

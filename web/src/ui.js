@@ -1,10 +1,13 @@
-// The viewer's page controls: look-around by pointer drag, the eye-height slider, the
-// original/adapted toggle, the condition selector, the HUD, the Enter VR button and the error
-// line. It reads and writes the shared `state`; main.js renders.
+// The viewer's page controls: look-around by pointer drag, the scene picker, the eye-height
+// slider, the original/adapted toggle, the condition selector, the HUD (developer stats), the
+// Enter VR button or the reason it is missing, the first-run hint and the error line. It reads and
+// writes the shared `state`; main.js renders.
 import { CONDITIONS, EYE_CM_MAX, EYE_CM_MIN } from './params.js';
 
 const HUD_PERIOD_MS = 250;
 const DRAG_DEG_PER_PX = 0.2;
+const HINT_MS = 6000; // the first-run hint goes away by itself after this long
+export const HINT_SEEN_KEY = 'eyelevel.hintSeen'; // localStorage: the hint was shown once
 
 function el(id) {
   const node = document.getElementById(id);
@@ -16,7 +19,7 @@ function fmt(value, digits, unit = '') {
   return value === null || value === undefined || !Number.isFinite(value) ? '–' : `${value.toFixed(digits)}${unit}`;
 }
 
-export function createUi({ params, state, stats, lastFrame, onChange, onEnterVr, onGyro }) {
+export function createUi({ params, state, stats, lastFrame, onChange, onEnterVr, onGyro, onScene }) {
   const panel = el('panel');
   const hud = el('hud');
   const errorLine = el('error');
@@ -29,12 +32,15 @@ export function createUi({ params, state, stats, lastFrame, onChange, onEnterVr,
   const enterVr = el('enter-vr');
   const gyro = el('gyro');
   const sceneName = el('scene-name');
+  const scenePicker = el('scene-picker');
+  const scenePickerLabel = el('scene-picker-label');
+  const vrNote = el('vr-note');
+  const hint = el('hint');
   const messages = el('messages');
 
-  if (!params.ui) {
-    panel.hidden = true;
-    hud.hidden = true;
-  }
+  // ui=0 hides everything; the HUD is for developers and needs stats=1 as well.
+  panel.hidden = !params.ui;
+  hud.hidden = !(params.ui && params.stats);
 
   for (const name of CONDITIONS) {
     const option = document.createElement('option');
@@ -94,6 +100,19 @@ export function createUi({ params, state, stats, lastFrame, onChange, onEnterVr,
       .catch((error) => warn(error.message || String(error)));
   });
 
+  scenePicker.addEventListener('change', () => {
+    const url = scenePicker.value;
+    scenePicker.disabled = true;
+    onScene(url)
+      .catch((error) => {
+        warn(`Cannot switch the scene: ${error.message || error}`);
+        if (state.manifestUrl) scenePicker.value = state.manifestUrl;
+      })
+      .finally(() => {
+        scenePicker.disabled = false;
+      });
+  });
+
   // Look around: drag with mouse, pen or finger (grab the scene: drag right turns left).
   let drag = null;
   canvas.addEventListener('pointerdown', (event) => {
@@ -130,6 +149,7 @@ export function createUi({ params, state, stats, lastFrame, onChange, onEnterVr,
 
   let lastHud = 0;
   function update(force = false) {
+    if (hud.hidden) return; // stats keeps the numbers either way (window.eyelevel.stats)
     const now = performance.now();
     if (!force && now - lastHud < HUD_PERIOD_MS) return;
     lastHud = now;
@@ -169,22 +189,78 @@ export function createUi({ params, state, stats, lastFrame, onChange, onEnterVr,
   function fail(text) {
     errorLine.textContent = `Cannot show the scene: ${text}`;
     errorLine.hidden = false;
+    hideHint();
   }
 
   function sceneLoaded(manifest) {
     sceneName.textContent = manifest.name || 'scene';
+    if (state.manifestUrl) scenePicker.value = state.manifestUrl;
     update(true);
   }
 
-  function showEnterVr() {
-    enterVr.hidden = false;
+  // The picker lists `scenes` ([{name, url}], url absolute); shown only when there is a choice.
+  function setScenes(scenes) {
+    scenePicker.replaceChildren(
+      ...scenes.map(({ name, url }) => {
+        const option = document.createElement('option');
+        option.value = url;
+        option.textContent = name;
+        return option;
+      }),
+    );
+    if (state.manifestUrl) scenePicker.value = state.manifestUrl;
+    scenePickerLabel.hidden = scenes.length < 2;
+  }
+
+  // `reason` null: offer "Enter VR"; else say why not where the button would be.
+  function setVrAvailability(reason) {
+    enterVr.hidden = reason !== null;
+    vrNote.hidden = reason === null;
+    vrNote.textContent = reason ?? '';
   }
 
   function xrChanged(presenting) {
     enterVr.disabled = presenting;
     enterVr.textContent = presenting ? 'In VR' : 'Enter VR';
+    if (presenting) hideHint();
+  }
+
+  // First-run hint: how to look around and change the height. Shown once per browser (marked in
+  // localStorage when shown), gone on the first pointer press, wheel or key, or after HINT_MS.
+  let hintTimer = null;
+  function hideHint() {
+    if (hint.hidden) return;
+    hint.hidden = true;
+    clearTimeout(hintTimer);
+    document.removeEventListener('pointerdown', hideHint, true);
+    document.removeEventListener('wheel', hideHint, true);
+    document.removeEventListener('keydown', hideHint, true);
+  }
+
+  function showHint() {
+    if (!params.ui || !params.hint || !errorLine.hidden) return;
+    try {
+      if (window.localStorage.getItem(HINT_SEEN_KEY)) return;
+      window.localStorage.setItem(HINT_SEEN_KEY, new Date().toISOString());
+    } catch {
+      // No storage (privacy mode, file://): show it, every time.
+    }
+    // A wheel only where there is a mouse or touchpad; phones get the slider alone.
+    const wheel = window.matchMedia && window.matchMedia('(any-pointer: fine)').matches;
+    const look = document.createElement('div');
+    look.textContent = 'Drag (mouse or touch) to look around.';
+    const height = document.createElement('div');
+    height.textContent = wheel
+      ? 'The wheel zooms; the Eye height slider sets the height you see from.'
+      : 'The Eye height slider sets the height you see from.';
+    hint.replaceChildren(look, height);
+    hint.hidden = false;
+    document.addEventListener('pointerdown', hideHint, true);
+    document.addEventListener('wheel', hideHint, { capture: true, passive: true });
+    document.addEventListener('keydown', hideHint, true);
+    hintTimer = setTimeout(hideHint, HINT_MS);
   }
 
   sync();
-  return { warn, fail, sync, update, sceneLoaded, showEnterVr, xrChanged };
+  return { warn, fail, sync, update, sceneLoaded, setScenes, setVrAvailability, xrChanged, showHint, hideHint };
 }

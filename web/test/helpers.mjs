@@ -89,12 +89,13 @@ export function startServer(scenesDir, { viewerDir = DIST_DIR, timeoutMs = 15000
   });
 }
 
-// Launches Debian's Chromium headless with a fresh profile. Returns {context, close()}.
-export async function launchBrowser() {
+// Launches Debian's Chromium headless with a fresh profile (`args`: more command-line flags).
+// Returns {context, close()}.
+export async function launchBrowser({ args = [] } = {}) {
   const profile = await mkdtemp(path.join(os.tmpdir(), 'eyelevel-chromium-'));
   const context = await chromium.launchPersistentContext(profile, {
     executablePath: CHROMIUM_BIN,
-    args: CHROMIUM_ARGS,
+    args: [...CHROMIUM_ARGS, ...args],
     headless: true,
     viewport: { width: 512, height: 512 },
     deviceScaleFactor: 1,
@@ -109,10 +110,12 @@ export async function launchBrowser() {
 }
 
 // Opens the viewer at `url` in a new page of `context`, collects its console errors, and waits
-// for window.eyelevel.ready. Returns the page.
-export async function openViewer(context, url, { width = 512, height = 512 } = {}) {
+// for window.eyelevel.ready. `init`: a function run in the page before its own scripts
+// (page.addInitScript). Returns the page.
+export async function openViewer(context, url, { width = 512, height = 512, init = null } = {}) {
   const page = await context.newPage();
   await page.setViewportSize({ width, height });
+  if (init) await page.addInitScript(init);
   const problems = [];
   page.on('pageerror', (error) => problems.push(`page error: ${error.message}`));
   page.on('console', (message) => {

@@ -9,6 +9,10 @@ import {
   parseParams,
   quaternionFromYawPitch,
   sceneRootPosition,
+  VR_NEEDS_SECURE_CONTEXT,
+  VR_NEEDS_WEBXR,
+  VR_NO_HEADSET,
+  vrUnavailableReason,
   yawPitchFromForward,
 } from '../src/params.js';
 import { fmtG, psnr } from './helpers.mjs';
@@ -24,7 +28,7 @@ describe('parseParams', () => {
 
   it('reads every parameter', () => {
     const { params, warnings } = parseParams(
-      '?scene=/scenes/a.json&condition=offset&offset_cm=-12.5&eye_cm=172&yaw=30&pitch=-10&fov=60&motion=full&emulate=1&ui=0',
+      '?scene=/scenes/a.json&condition=offset&offset_cm=-12.5&eye_cm=172&yaw=30&pitch=-10&fov=60&motion=full&emulate=1&ui=0&stats=1&hint=0',
     );
     assert.deepEqual(warnings, []);
     assert.deepEqual(params, {
@@ -38,6 +42,8 @@ describe('parseParams', () => {
       motion: 'full',
       emulate: true,
       ui: false,
+      stats: true,
+      hint: false,
     });
   });
 
@@ -146,6 +152,17 @@ describe('manifestProblem', () => {
     assert.match(manifestProblem({ ...good, capture_height_m: -1 }), /capture_height_m/);
     assert.match(manifestProblem([]), /glb|format/);
     assert.match(manifestProblem(null), /not a JSON object/);
+  });
+});
+
+describe('vrUnavailableReason', () => {
+  it('names the first missing piece: secure context, WebXR, headset', () => {
+    assert.equal(vrUnavailableReason({ hasXr: false, secureContext: false, immersiveVr: false }), VR_NEEDS_SECURE_CONTEXT);
+    assert.equal(vrUnavailableReason({ hasXr: false, secureContext: true, immersiveVr: false }), VR_NEEDS_WEBXR);
+    assert.equal(vrUnavailableReason({ hasXr: true, secureContext: true, immersiveVr: false }), VR_NO_HEADSET);
+    assert.equal(vrUnavailableReason({ hasXr: true, secureContext: true, immersiveVr: true }), null);
+    // An installed navigator.xr (the IWER emulator) decides by its own answer.
+    assert.equal(vrUnavailableReason({ hasXr: true, secureContext: false, immersiveVr: true }), null);
   });
 });
 

@@ -160,7 +160,7 @@ describe('EyeLevel viewer in headless Chromium', () => {
   it('lists and loads the exported scene', async () => {
     const index = await (await fetch(`${server.url}/scenes/index.json`)).json();
     assert.deepEqual(index.scenes.map((s) => s.name), ['room']);
-    const page = await openViewer(browser.context, `${server.url}/?ui=1`);
+    const page = await openViewer(browser.context, `${server.url}/?ui=1&stats=1`);
     const info = await page.evaluate(() => ({
       stats: { ...window.eyelevel.stats },
       manifest: window.eyelevel.state.manifest,

@@ -50,6 +50,27 @@ export function eyelevel(args, { timeoutMs = 120000 } = {}) {
   });
 }
 
+// Builds the LDI of the shipped example room (examples/room: capture, depth and labels) at
+// `out`; `extraArgs` go to `eyelevel ldi build` (e.g. ['--inpaint', 'diffusion']).
+export function buildExampleLdi(out, { captureHeightM = 1.4, extraArgs = [] } = {}) {
+  const example = path.join(REPO_DIR, 'examples', 'room');
+  return eyelevel([
+    '--quiet',
+    'ldi',
+    'build',
+    path.join(example, 'capture_1.40m.png'),
+    '--depth',
+    path.join(example, 'capture_1.40m_depth.exr'),
+    '--labels',
+    path.join(example, 'capture_1.40m_labels.png'),
+    '--capture-height-m',
+    String(captureHeightM),
+    ...extraArgs,
+    '-o',
+    out,
+  ]);
+}
+
 // Starts `eyelevel serve DIR --port 0` and reads the URL from its log line
 // ("serving http://HOST:PORT/ ..."). Returns {url, stop()}.
 export function startServer(scenesDir, { viewerDir = DIST_DIR, timeoutMs = 15000 } = {}) {

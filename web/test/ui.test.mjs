@@ -8,13 +8,12 @@ import { copyFile, mkdir, mkdtemp, readFile, rm } from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
 import { after, before, describe, it } from 'node:test';
-import { REPO_DIR, eyelevel, launchBrowser, openViewer, requireTools, startServer } from './helpers.mjs';
+import { buildExampleLdi, eyelevel, launchBrowser, openViewer, requireTools, startServer } from './helpers.mjs';
 
 const HINT_SEEN_KEY = 'eyelevel.hintSeen'; // src/ui.js
 // A host name that is not localhost, for a page that is not a secure context (plain http).
 const INSECURE_HOST = 'insecure.test';
 
-const example = path.join(REPO_DIR, 'examples', 'room');
 let tmp;
 let oneScene; // server of a folder with room only
 let twoScenes; // server of a folder with room and tall
@@ -32,22 +31,7 @@ describe('viewer page UI in headless Chromium', () => {
     requireTools();
     tmp = await mkdtemp(path.join(os.tmpdir(), 'eyelevel-web-ui-test-'));
     const ldi = path.join(tmp, 'room.ldi');
-    await eyelevel([
-      '--quiet',
-      'ldi',
-      'build',
-      path.join(example, 'capture_1.40m.png'),
-      '--depth',
-      path.join(example, 'capture_1.40m_depth.exr'),
-      '--labels',
-      path.join(example, 'capture_1.40m_labels.png'),
-      '--capture-height-m',
-      '1.40',
-      '--inpaint',
-      'diffusion',
-      '-o',
-      ldi,
-    ]);
+    await buildExampleLdi(ldi, { captureHeightM: 1.4, extraArgs: ['--inpaint', 'diffusion'] });
     const one = path.join(tmp, 'one');
     const two = path.join(tmp, 'two');
     await mkdir(one);

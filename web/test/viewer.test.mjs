@@ -8,8 +8,8 @@ import path from 'node:path';
 import { after, before, describe, it } from 'node:test';
 import validator from 'gltf-validator';
 import {
-  REPO_DIR,
   RESULTS_DIR,
+  buildExampleLdi,
   capture,
   coverage,
   coveredMask,
@@ -37,7 +37,6 @@ const MIN_HEIGHT_MARGIN_DB = 10; // matching the right height beats the wrong on
 const MIN_SAME_DB = 40; // 'capture' condition: frames at two head heights are the same
 const MIN_COVERAGE = 0.98; // share of pixels the scene covers in an eye view
 
-const example = path.join(REPO_DIR, 'examples', 'room');
 const metrics = { psnr_db: {} };
 let tmp;
 let ldi;
@@ -109,20 +108,7 @@ describe('EyeLevel viewer in headless Chromium', () => {
     const scenes = path.join(tmp, 'scenes');
     await mkdir(scenes);
     const t0 = Date.now();
-    await eyelevel([
-      '--quiet',
-      'ldi',
-      'build',
-      path.join(example, 'capture_1.40m.png'),
-      '--depth',
-      path.join(example, 'capture_1.40m_depth.exr'),
-      '--labels',
-      path.join(example, 'capture_1.40m_labels.png'),
-      '--capture-height-m',
-      String(CAPTURE_M),
-      '-o',
-      ldi,
-    ]);
+    await buildExampleLdi(ldi, { captureHeightM: CAPTURE_M });
     await eyelevel(['--quiet', 'export', ldi, '-o', path.join(scenes, 'room.glb')]);
     metrics.manifest = JSON.parse(await readFile(path.join(scenes, 'room.json'), 'utf8'));
     metrics.setup_s = round((Date.now() - t0) / 1000, 2);

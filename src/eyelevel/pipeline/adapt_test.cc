@@ -61,6 +61,19 @@ TEST(AdaptTest, PerspectiveOutputNames) {
             fs::path("out/a_yaw30_pitch-10_hfov90.png"));
 }
 
+// Writes dir/pano.png and dir/depth.exr and returns the options adapting them by +0.25 m into
+// dir/out.png.
+AdaptOptions WritePanoAndDepth(const fs::path& dir, const ImageF& rgb, const DepthMap& depth) {
+  WriteColor(dir / "pano.png", {rgb, ColorEncoding::kSrgb});
+  WriteDepth(dir / "depth.exr", depth);
+  AdaptOptions options;
+  options.input = dir / "pano.png";
+  options.depth = dir / "depth.exr";
+  options.output = dir / "out.png";
+  options.shift_m = 0.25;
+  return options;
+}
+
 TEST(AdaptTest, RunAdaptMatchesTheTrueViewAndResamplesSmallerDepth) {
   const TempDir temp("eyelevel_adapt_");
   const fs::path& dir = temp.path();
@@ -70,14 +83,7 @@ TEST(AdaptTest, RunAdaptMatchesTheTrueViewAndResamplesSmallerDepth) {
   room.Render(Eigen::Vector3d(0.3, 1.4, 0.4), 256, 128, &rgb, nullptr, nullptr);
   room.Render(Eigen::Vector3d(0.3, 1.4, 0.4), 128, 64, nullptr, &depth, nullptr);
   room.Render(Eigen::Vector3d(0.3, 1.65, 0.4), 256, 128, &truth_rgb, nullptr, nullptr);
-  WriteColor(dir / "pano.png", {rgb, ColorEncoding::kSrgb});
-  WriteDepth(dir / "depth.exr", depth);
-
-  AdaptOptions options;
-  options.input = dir / "pano.png";
-  options.depth = dir / "depth.exr";
-  options.output = dir / "out.png";
-  options.shift_m = 0.25;
+  AdaptOptions options = WritePanoAndDepth(dir, rgb, depth);
   for (const AdaptMethod method : {AdaptMethod::kLdi, AdaptMethod::kParallax}) {
     for (const InpainterKind kind :
          {InpainterKind::kLearned, InpainterKind::kExemplar, InpainterKind::kDiffusion}) {
@@ -176,13 +182,7 @@ TEST(AdaptTest, InspectionSheetShowsTheDepthEdgesAndTheHiddenLayer) {
   ImageF rgb;
   DepthMap depth;
   room.Render(Eigen::Vector3d(0.3, 1.4, 0.4), 256, 128, &rgb, &depth, nullptr);
-  WriteColor(dir / "pano.png", {rgb, ColorEncoding::kSrgb});
-  WriteDepth(dir / "depth.exr", depth);
-  AdaptOptions options;
-  options.input = dir / "pano.png";
-  options.depth = dir / "depth.exr";
-  options.output = dir / "out.png";
-  options.shift_m = 0.25;
+  AdaptOptions options = WritePanoAndDepth(dir, rgb, depth);
   options.inpainter = InpainterKind::kDiffusion;
   options.inspect_out = dir / "sheet.png";
   options.inspect_tile_width = 128;

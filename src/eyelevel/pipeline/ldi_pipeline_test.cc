@@ -29,7 +29,7 @@ struct SameClassStep {
     WriteColor(dir / "pano.png", {rgb, ColorEncoding::kSrgb});
     WriteDepth(dir / "depth.exr", depth);
     WriteLabels(dir / "labels.png", LabelMap(w, h, 1, 3));  // All wall.
-    ImageF boundary(w / 2, h / 2, 3, 0.0f);  // Half size: resampled on reading.
+    ImageF boundary(w / 2, h / 2, 3, 0.0f);                 // Half size: resampled on reading.
     for (int y = 10; y < 22; ++y) {
       for (int x = 14; x < 50; ++x) {
         for (int c = 0; c < 3; ++c) boundary.at(x, y, c) = 1.0f;

@@ -151,21 +151,27 @@ void WritePanoMetadata(const std::filesystem::path& path, const PanoOutputMetada
       image->setIccProfile(profile, true);
     }
     Exiv2::XmpData xmp = image->xmpData();
-    xmp["Xmp.GPano.ProjectionType"] = "equirectangular";
-    xmp["Xmp.GPano.UsePanoramaViewer"] = "True";
-    xmp["Xmp.GPano.FullPanoWidthPixels"] = std::to_string(meta.width);
-    xmp["Xmp.GPano.FullPanoHeightPixels"] = std::to_string(meta.height);
-    xmp["Xmp.GPano.CroppedAreaImageWidthPixels"] = std::to_string(meta.width);
-    xmp["Xmp.GPano.CroppedAreaImageHeightPixels"] = std::to_string(meta.height);
-    xmp["Xmp.GPano.CroppedAreaLeftPixels"] = "0";
-    xmp["Xmp.GPano.CroppedAreaTopPixels"] = "0";
-    if (meta.pose) {
-      if (meta.pose->heading_deg) {
-        xmp["Xmp.GPano.PoseHeadingDegrees"] = NumberText(*meta.pose->heading_deg);
+    if (meta.stereo_layout.empty()) {
+      xmp["Xmp.GPano.ProjectionType"] = "equirectangular";
+      xmp["Xmp.GPano.UsePanoramaViewer"] = "True";
+      xmp["Xmp.GPano.FullPanoWidthPixels"] = std::to_string(meta.width);
+      xmp["Xmp.GPano.FullPanoHeightPixels"] = std::to_string(meta.height);
+      xmp["Xmp.GPano.CroppedAreaImageWidthPixels"] = std::to_string(meta.width);
+      xmp["Xmp.GPano.CroppedAreaImageHeightPixels"] = std::to_string(meta.height);
+      xmp["Xmp.GPano.CroppedAreaLeftPixels"] = "0";
+      xmp["Xmp.GPano.CroppedAreaTopPixels"] = "0";
+      if (meta.pose) {
+        if (meta.pose->heading_deg) {
+          xmp["Xmp.GPano.PoseHeadingDegrees"] = NumberText(*meta.pose->heading_deg);
+        }
+        if (meta.pose->pitch_deg)
+          xmp["Xmp.GPano.PosePitchDegrees"] = NumberText(*meta.pose->pitch_deg);
+        if (meta.pose->roll_deg)
+          xmp["Xmp.GPano.PoseRollDegrees"] = NumberText(*meta.pose->roll_deg);
       }
-      if (meta.pose->pitch_deg)
-        xmp["Xmp.GPano.PosePitchDegrees"] = NumberText(*meta.pose->pitch_deg);
-      if (meta.pose->roll_deg) xmp["Xmp.GPano.PoseRollDegrees"] = NumberText(*meta.pose->roll_deg);
+    } else {
+      xmp["Xmp.eyelevel.StereoLayout"] = meta.stereo_layout;
+      xmp["Xmp.eyelevel.InterpupillaryDistanceMillimeters"] = NumberText(1000.0 * meta.ipd_m);
     }
     if (meta.capture_height_m) {
       xmp["Xmp.eyelevel.CaptureHeightMeters"] = NumberText(*meta.capture_height_m);

@@ -51,16 +51,23 @@ struct PanoOutputMetadata {
   std::optional<double> eye_height_m;      // eyelevel:EyeHeightMeters, when known.
   double shift_m = 0.0;                    // eyelevel:EyeShiftMeters (positive = up).
   std::string method;                      // eyelevel:Method, e.g. "ldi (learned)".
+  // Packed omnidirectional stereo, eyelevel:StereoLayout ("top-bottom" or "side-by-side", left
+  // eye first; empty = mono) with eyelevel:InterpupillaryDistanceMillimeters. Such a file gets no
+  // GPano: GPano describes one equirect image, so a Photo Sphere viewer would wrap both eyes
+  // around one sphere; stereo players go by the layout instead.
+  std::string stereo_layout;
+  double ipd_m = 0.0;
   // Input whose EXIF and ICC profile are carried over (empty: none). EXIF pixel dimensions are
   // set to the output's and the EXIF thumbnail is dropped (it shows the input).
   std::filesystem::path source;
 };
 
 // Writes Photo Sphere XMP (GPano:ProjectionType equirectangular, UsePanoramaViewer, the full and
-// cropped sizes, the pose when known, and the eyelevel: properties above) into the JPEG or PNG
-// `path`, in place, and carries the EXIF and ICC profile of `meta.source` over. Metadata that a
-// source holds but exiv2 cannot read is left out (logged at debug level), never an error. Throws
-// Error when `path` is not a JPEG or PNG or cannot be rewritten. Thread-safe.
+// cropped sizes, the pose when known; none for packed stereo; and the eyelevel: properties above)
+// into the JPEG or PNG `path`, in place, and carries the EXIF and ICC profile of `meta.source`
+// over. Metadata that a source holds but exiv2 cannot read is left out (logged at debug level),
+// never an error. Throws Error when `path` is not a JPEG or PNG or cannot be rewritten.
+// Thread-safe.
 void WritePanoMetadata(const std::filesystem::path& path, const PanoOutputMetadata& meta);
 
 }  // namespace eyelevel

@@ -9,6 +9,7 @@
 
 #include "eyelevel/geometry/sphere.h"
 #include "eyelevel/image/io.h"
+#include "eyelevel/ldi/cells.h"
 #include "eyelevel/util/error.h"
 
 namespace eyelevel {
@@ -87,8 +88,6 @@ class MeshBuilder {
   // Right and down neighbours of a sample within the pixel quad (no pole crossing).
   int32_t Right(int32_t i) const { return Link(i, kLinkRight); }
   int32_t Down(int32_t i) const { return S(i).y + 1 < h_ ? Link(i, kLinkDown) : -1; }
-  int32_t Up(int32_t i) const { return S(i).y > 0 ? Link(i, kLinkUp) : -1; }
-  int32_t Left(int32_t i) const { return Link(i, kLinkLeft); }
 
   // Layer-0 cell (x, y) with all four links between its captured samples.
   bool FullLayer0Cell(int x, int y) const {
@@ -194,26 +193,20 @@ class MeshBuilder {
     ++full_resolution_triangles_;
   }
 
-  // The linked pixel quads of every layer (a b / c d): triangles a-c-d and a-d-b where their two
-  // links exist; where neither does, a-c-b or c-d-b when their two links do. So a triangle never
-  // spans a cut link, and no quad gets two overlapping triangles.
+  // The linked pixel quads of every layer (ldi/cells.h): triangles a-c-d and a-d-b where their
+  // two links exist; where neither does, a-c-b or c-d-b when their two links do. So a triangle
+  // never spans a cut link, and no quad gets two overlapping triangles.
   void EmitCells(const std::vector<uint8_t>& in_block) {
     for (int32_t a = 0; a < static_cast<int32_t>(n_); ++a) {
       const LdiSample& s = S(a);
-      if (s.y + 1 >= h_) continue;
       if (s.layer == 0 && in_block[static_cast<size_t>(s.y) * w_ + s.x]) continue;
-      const int32_t b = Right(a), c = Down(a);
-      const int32_t bd = b >= 0 ? Down(b) : -1, cr = c >= 0 ? Right(c) : -1;
-      if (c >= 0 && cr >= 0) Emit(a, c, cr);
-      if (b >= 0 && bd >= 0) Emit(a, bd, b);
-      if (b >= 0 && c >= 0 && bd < 0 && cr < 0) Emit(a, c, b);
+      for (int kind = 0; kind < 3; ++kind) {
+        if (const auto t = CellTriangle(ldi_, a, kind)) Emit((*t)[0], (*t)[1], (*t)[2]);
+      }
     }
-    // The lower-right triangle of quads whose upper-left corner is cut from both neighbours.
+    // The lower-right triangles of quads whose upper-left corner is cut from both neighbours.
     for (int32_t d = 0; d < static_cast<int32_t>(n_); ++d) {
-      if (S(d).y == 0) continue;
-      const int32_t b = Up(d), c = Left(d);
-      if (b < 0 || c < 0 || Left(b) >= 0 || Up(c) >= 0) continue;
-      Emit(c, d, b);
+      if (const auto t = CellTriangle(ldi_, d, 3)) Emit((*t)[0], (*t)[1], (*t)[2]);
     }
     // Layer-0 cells inside accepted blocks were counted by TryBlock.
   }

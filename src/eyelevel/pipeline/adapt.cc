@@ -115,6 +115,10 @@ void AdaptOptions::Check() const {
   if (!boundary.empty() && depth.empty()) {
     throw Error("--boundary needs --depth (estimated depth comes with its own boundary map)");
   }
+  if (stereo) {
+    if (method != AdaptMethod::kLdi) throw Error("--stereo needs --method ldi");
+    CheckStereoOutputs(ipd_m, perspectives);
+  }
   if (!export_glb.empty()) {
     if (!capture_height_m) {
       throw Error("--export-glb needs --capture-height-m (it places the scene's floor at y = 0)");
@@ -282,6 +286,32 @@ ImageF LoadBoundaryMap(const fs::path& path, int width, int height) {
     map = ResizeEquirect(map, width, height);
   }
   return map;
+}
+
+AdaptedView PackStereoView(const StereoRenderResult& stereo, StereoLayout layout, int width,
+                           int height) {
+  ScopedTimer timer("pack stereo");
+  const int w = width > 0 ? width : stereo.color[0].width();
+  const int h = height > 0 ? height : stereo.color[0].height();
+  const bool resize = w != stereo.color[0].width() || h != stereo.color[0].height();
+  AdaptedView eyes[2];
+  for (int e = 0; e < 2; ++e) {
+    eyes[e].color = resize ? ResizeEquirect(stereo.color[e], w, h) : stereo.color[e];
+    eyes[e].depth = resize ? ResizeDepth(stereo.depth[e], w, h) : stereo.depth[e];
+    eyes[e].hole_mask = resize ? ResizeNearest(stereo.hole_mask[e], w, h) : stereo.hole_mask[e];
+  }
+  return {PackStereo(eyes[0].color, eyes[1].color, layout),
+          PackStereo(eyes[0].depth, eyes[1].depth, layout),
+          PackStereo(eyes[0].hole_mask, eyes[1].hole_mask, layout)};
+}
+
+void CheckStereoOutputs(double ipd_m, const std::vector<PerspectiveCamera>& perspectives) {
+  if (!(ipd_m >= 0.001 && ipd_m <= 0.5)) throw Error("--ipd-mm must be in 1..500");
+  if (!perspectives.empty()) {
+    throw Error(
+        "--perspective renders one eye's view; it cannot be combined with --stereo (render the "
+        "mono panorama for headset views)");
+  }
 }
 
 void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const ViewOutputs& outputs,
@@ -505,6 +535,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
   }
 
   AdaptedView view;
+  std::optional<AdaptedView> stereo_view;  // Packed, in the levelled frame.
   if (options.method == AdaptMethod::kParallax) {
     ParallaxOptions parallax;
     parallax.shift_m = options.shift_m;
@@ -551,9 +582,18 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
       report.written.push_back(exported.glb);
       report.written.push_back(exported.manifest);
     }
-    LdiRenderOptions render;
-    render.shift_m = options.shift_m;
-    {
+    if (options.stereo) {
+      ScopedTimer timer("render (ldi, stereo)");
+      StereoRenderOptions render;
+      render.shift_m = options.shift_m;
+      render.ipd_m = options.ipd_m;
+      StereoRenderResult result = RenderLdiStereo(ldi, render);
+      stereo_view = PackStereoView(result, *options.stereo, options.width, options.height);
+      view = {std::move(result.mono.color), std::move(result.mono.depth),
+              std::move(result.mono.hole_mask)};
+    } else {
+      LdiRenderOptions render;
+      render.shift_m = options.shift_m;
       ScopedTimer timer("render (ldi)");
       LdiRenderResult result = RenderLdi(ldi, render);
       view = {std::move(result.color), std::move(result.depth), std::move(result.hole_mask)};
@@ -571,7 +611,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     WriteInspectionSheet(options, inputs, nullptr, nullptr, view, &report.written);
   }
 
-  if (leveling) {
+  if (leveling && !stereo_view) {
     // Back to the capture's own frame.
     ScopedTimer timer("unlevel");
     const Eigen::Matrix3d back = leveling->transpose();
@@ -587,9 +627,18 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
 
   ViewOutputs outputs_spec{options.output,        options.width,     options.height,
                            options.hole_mask_out, options.depth_out, options.perspectives,
-                           options.jpeg_quality,  std::nullopt};
+                           options.jpeg_quality,  std::nullopt,      std::nullopt,
+                           kDefaultIpdM};
   PanoOutputMetadata meta;
   meta.pose = ReadPanoPoseIfAny(options.input);
+  if (stereo_view) {
+    if (leveling && meta.pose) meta.pose->pitch_deg = meta.pose->roll_deg = 0.0;
+    meta.stereo_layout = StereoLayoutName(*options.stereo);
+    meta.ipd_m = options.ipd_m;
+    outputs_spec.width = outputs_spec.height = 0;  // PackStereoView resized each eye.
+    outputs_spec.stereo = options.stereo;
+    outputs_spec.ipd_m = options.ipd_m;
+  }
   meta.capture_height_m = options.capture_height_m;
   if (options.capture_height_m) meta.eye_height_m = *options.capture_height_m + options.shift_m;
   meta.shift_m = options.shift_m;
@@ -599,7 +648,8 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
   meta.source = options.input;
   outputs_spec.metadata = meta;
   std::vector<fs::path> written;
-  WriteAdaptedView(view, inputs.color.encoding, outputs_spec, &written);
+  WriteAdaptedView(stereo_view ? *stereo_view : view, inputs.color.encoding, outputs_spec,
+                   &written);
   report.written.insert(report.written.begin(), written.begin(), written.end());
   report.seconds = total.Seconds();
   return report;

@@ -16,6 +16,7 @@
 #include "eyelevel/inpaint/inpainter.h"
 #include "eyelevel/ldi/builder.h"
 #include "eyelevel/render/parallax.h"
+#include "eyelevel/render/stereo_render.h"
 
 namespace eyelevel {
 
@@ -65,6 +66,11 @@ struct AdaptOptions {
   std::filesystem::path depth_out;      // Optional: EXR, radial depth seen from the new eye.
   std::vector<PerspectiveCamera> perspectives;  // Headset-like views of the adapted panorama.
   int jpeg_quality = 95;                        // JPEG outputs only.
+  // Omnidirectional stereo instead of a mono panorama (LDI only; render/stereo_render.h): both
+  // eyes, each width x height, packed in this layout into the output, the hole mask and the
+  // depth. Stereo stays in the levelled frame (its eyes must lie on a horizontal circle).
+  std::optional<StereoLayout> stereo;
+  double ipd_m = kDefaultIpdM;  // Eye separation of the stereo output.
   // Optional: a PNG contact sheet of what the run saw and made (InspectionSheet's tiles), with
   // each tile inspect_tile_width wide (and half that high).
   std::filesystem::path inspect_out;
@@ -145,8 +151,21 @@ struct ViewOutputs {
   // Photo Sphere XMP and the source's EXIF / ICC for a JPEG or PNG panorama output (its size is
   // filled in); nullopt = none.
   std::optional<PanoOutputMetadata> metadata;
+  // Omnidirectional stereo (ldi render): both eyes packed in this layout, width x height each.
+  std::optional<StereoLayout> stereo;
+  double ipd_m = kDefaultIpdM;
 };
+// Both eyes of a stereo render, each resized to width x height when non-zero (0 x 0 = the LDI
+// size), packed in `layout`: colour, depth and hole mask alike.
+AdaptedView PackStereoView(const StereoRenderResult& stereo, StereoLayout layout, int width,
+                           int height);
+
+// Throws Error unless `ipd_m` is a usable eye separation (1 to 500 mm) and the outputs suit a
+// stereo panorama (no perspective views).
+void CheckStereoOutputs(double ipd_m, const std::vector<PerspectiveCamera>& perspectives);
+
 // Writes `view` (colour in `encoding`) to the outputs, atomically; appends the paths written.
+// A packed stereo view (outputs.stereo) is written as it is: PackStereoView did the resizing.
 void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const ViewOutputs& outputs,
                       std::vector<std::filesystem::path>* written);
 

@@ -154,6 +154,7 @@ void LdiRenderRunOptions::Check() const {
     if (views.width != 0) throw Error("--size must be WxH and 2:1");
   }
   for (const PerspectiveCamera& camera : views.perspectives) camera.Check();
+  if (views.stereo) CheckStereoOutputs(views.ipd_m, views.perspectives);
 }
 
 LdiRenderReport RunLdiRender(const LdiRenderRunOptions& options) {
@@ -200,6 +201,10 @@ LdiRenderReport RunLdiRender(const LdiRenderRunOptions& options) {
   }
   pano.capture_height_m = capture;
   pano.method = "ldi (" + meta.inpainter + ")";
+  if (options.views.stereo) {
+    pano.stereo_layout = StereoLayoutName(*options.views.stereo);
+    pano.ipd_m = options.views.ipd_m;
+  }
   for (auto& [shift, v] : jobs) {
     v.metadata = pano;
     v.metadata->shift_m = shift;
@@ -220,6 +225,21 @@ LdiRenderReport RunLdiRender(const LdiRenderRunOptions& options) {
     CheckOutputPath(v.output, {options.ldi});
     if (!v.hole_mask_out.empty()) CheckOutputPath(v.hole_mask_out, {options.ldi});
     if (!v.depth_out.empty()) CheckOutputPath(v.depth_out, {options.ldi});
+    if (v.stereo) {
+      StereoRenderOptions render;
+      render.shift_m = shift;
+      render.ipd_m = v.ipd_m;
+      t0 = std::chrono::steady_clock::now();
+      const StereoRenderResult stereo = RenderLdiStereo(ldi, render);
+      report.render_seconds += SecondsSince(t0);
+      ++report.renders;
+      ViewOutputs packed = v;
+      packed.width = packed.height = 0;  // PackStereoView resizes each eye.
+      WriteAdaptedView(PackStereoView(stereo, *v.stereo, v.width, v.height), ldi.encoding(), packed,
+                       &report.written);
+      progress.Advance();
+      continue;
+    }
     LdiRenderOptions render;
     render.shift_m = shift;
     t0 = std::chrono::steady_clock::now();

@@ -20,6 +20,7 @@ struct AdaptArgs {
   std::string inpaint = "learned";
   std::vector<std::string> perspectives;
   std::string size;
+  StereoArgs stereo;
 };
 
 }  // namespace
@@ -103,6 +104,7 @@ void RegisterAdaptCommand(CLI::App& app) {
                   "right, pitch > 0 looks up) as OUTPUT_STEM_yawY_pitchP_hfovF.EXT; repeatable")
       ->allow_extra_args(false);
   cmd->add_option("--jpeg-quality", o.jpeg_quality, "JPEG quality 1-100")->capture_default_str();
+  AddStereoOptions(cmd, args->stereo);
   cmd->add_option("--inspect-out", o.inspect_out,
                   "Also write a PNG contact sheet of what the run saw and made, in the frame of "
                   "the shift (levelled when the capture was), 2 tiles per row: input | depth "
@@ -126,6 +128,8 @@ void RegisterAdaptCommand(CLI::App& app) {
       opt.width = size.width;
       opt.height = size.height;
     }
+    if (!args->stereo.layout.empty()) opt.stereo = ParseStereoLayout(args->stereo.layout);
+    opt.ipd_m = args->stereo.ipd_mm / 1000.0;
     opt.perspectives.clear();
     for (const std::string& text : args->perspectives) {
       opt.perspectives.push_back(PerspectiveCamera::Parse(text));

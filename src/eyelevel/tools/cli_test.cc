@@ -159,6 +159,26 @@ TEST_F(CliTest, BadPerspectiveAndSize) {
       "must end in");
 }
 
+TEST_F(CliTest, StereoWritesBothEyesAndRefusesWhatItCannotDo) {
+  const RunResult r = RunEyelevel("adapt " + Path("pano.png") + " --depth " + Path("depth.exr") +
+                                  " --shift-m 0.2 --stereo side-by-side --ipd-mm 70 -o " +
+                                  Path("sbs.png") + " --hole-mask-out " + Path("sbs_holes.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(ReadColor(Path("sbs.png")).rgb.width(), 256);
+  EXPECT_EQ(ReadMask(Path("sbs_holes.png")).width(), 256);
+  fs::remove(Path("sbs.png"));
+  fs::remove(Path("sbs_holes.png"));
+  const std::string base =
+      Path("pano.png") + " --depth " + Path("depth.exr") + " --shift-m 0.2 -o " + Path("s.png");
+  ExpectAdaptError(base + " --stereo top-bottom --method parallax", "--stereo needs --method ldi");
+  ExpectAdaptError(base + " --stereo top-bottom --ipd-mm 0.5", "--ipd-mm must be in 1..500");
+  ExpectAdaptError(base + " --stereo top-bottom --perspective 0,0,90,64x48", "--perspective");
+  // Usage errors: an unknown layout, and an eye separation without stereo.
+  EXPECT_EQ(RunEyelevel("adapt " + base + " --stereo anaglyph").exit_code, 2);
+  EXPECT_EQ(RunEyelevel("adapt " + base + " --ipd-mm 60").exit_code, 2);
+  EXPECT_TRUE(ExtraFiles().empty());
+}
+
 TEST_F(CliTest, CompareReportsMetricsAsJson) {
   ASSERT_EQ(RunEyelevel("adapt " + Path("pano.png") + " --depth " + Path("depth.exr") +
                         " --shift-m 0.0 -o " + Path("same.png"))
@@ -211,7 +231,9 @@ TEST_F(CliTest, HelpDocumentsEveryOption) {
                              "--min-edge-px",
                              "--labels-out",
                              "--estimated-depth-out",
-                             "--export-glb"}) {
+                             "--export-glb",
+                             "--stereo",
+                             "--ipd-mm"}) {
     EXPECT_NE(r.output.find(option), std::string::npos) << option;
   }
   const RunResult top = RunEyelevel("--help");

@@ -2,6 +2,8 @@
 // the callback that fills the library's options struct and runs it; the CLI holds no logic.
 #pragma once
 
+#include <string>
+
 #include <CLI/CLI.hpp>
 
 #include "eyelevel/export/ldi_mesh.h"
@@ -21,6 +23,14 @@ void RegisterServeCommand(CLI::App& app);
 
 // Adds the LDI construction options shared by `adapt` and `ldi build` to `cmd`.
 void AddAdaptLdiOptions(CLI::App* cmd, LdiBuildOptions& options);
+
+// The stereo output options shared by `adapt` and `ldi render`, as given.
+struct StereoArgs {
+  std::string layout;  // Empty = mono.
+  double ipd_mm = 64.0;
+};
+// Adds --stereo and --ipd-mm to `cmd`.
+void AddStereoOptions(CLI::App* cmd, StereoArgs& args);
 
 // Adds the glTF mesh options shared by `export` and `adapt --export-glb` to `cmd`.
 void AddGltfMeshOptions(CLI::App* cmd, LdiMeshOptions& mesh);

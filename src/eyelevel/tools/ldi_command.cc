@@ -24,6 +24,7 @@ struct LdiRenderArgs {
   std::string sweep;
   std::string size;
   std::vector<std::string> perspectives;
+  StereoArgs stereo;
 };
 
 // Options shared by `adapt` and `ldi build` that shape the LDI.
@@ -124,8 +125,11 @@ void RegisterLdiRender(CLI::App* ldi) {
       ->allow_extra_args(false);
   cmd->add_option("--jpeg-quality", o.views.jpeg_quality, "JPEG quality 1-100")
       ->capture_default_str();
+  AddStereoOptions(cmd, args->stereo);
   cmd->callback([args] {
     LdiRenderRunOptions& opt = args->options;
+    if (!args->stereo.layout.empty()) opt.views.stereo = ParseStereoLayout(args->stereo.layout);
+    opt.views.ipd_m = args->stereo.ipd_mm / 1000.0;
     if (!args->sweep.empty()) {
       opt.sweep = EyeHeightSweep::Parse(args->sweep);
       opt.sweep_dir = args->output;
@@ -162,6 +166,23 @@ void RegisterLdiCommand(CLI::App& app) {
 
 void AddAdaptLdiOptions(CLI::App* cmd, LdiBuildOptions& options) {
   AddLdiBuildOptions(cmd, options);
+}
+
+void AddStereoOptions(CLI::App* cmd, StereoArgs& args) {
+  CLI::Option* stereo =
+      cmd->add_option("--stereo", args.layout,
+                      "Write omnidirectional stereo (ODS) instead of a mono panorama: both eyes "
+                      "on a horizontal viewing circle, the separation faded out between 60 and "
+                      "80 degrees of latitude so nothing tears at the poles; top-bottom (left "
+                      "eye on top, W x 2H) or side-by-side (left eye on the left, 2W x H). "
+                      "--size, --hole-mask-out and --depth-out apply per eye, packed the same "
+                      "way; the file gets eyelevel:StereoLayout XMP and no GPano (which would "
+                      "show both eyes on one sphere)")
+          ->check(CLI::IsMember({"top-bottom", "side-by-side"}));
+  cmd->add_option("--ipd-mm", args.ipd_mm,
+                  "Interpupillary distance of --stereo in millimetres (1-500)")
+      ->capture_default_str()
+      ->needs(stereo);
 }
 
 }  // namespace eyelevel

@@ -107,6 +107,37 @@ std::optional<PanoPose> ReadPanoPose(const std::filesystem::path& path) {
   return pose;
 }
 
+std::optional<EyeLevelRecord> ReadEyeLevelRecord(const std::filesystem::path& path) {
+  InitialiseExiv2();
+  const std::lock_guard<std::mutex> lock(Exiv2Mutex());
+  try {
+    const std::unique_ptr<Exiv2::Image> image = OpenImage(path);
+    image->readMetadata();
+    const Exiv2::XmpData& xmp = image->xmpData();
+    auto number = [&](const char* key) -> std::optional<double> {
+      const std::optional<std::string> text = XmpText(xmp, key);
+      double value = 0.0;
+      if (!text || text->empty()) return std::nullopt;
+      const char* end = text->data() + text->size();
+      const auto [ptr, ec] = std::from_chars(text->data(), end, value);
+      if (ec != std::errc() || ptr != end || !std::isfinite(value)) return std::nullopt;
+      return value;
+    };
+    EyeLevelRecord record;
+    record.shift_m = number("Xmp.eyelevel.EyeShiftMeters");
+    if (!record.shift_m) return std::nullopt;
+    record.method = XmpText(xmp, "Xmp.eyelevel.Method").value_or("");
+    record.stereo_layout = XmpText(xmp, "Xmp.eyelevel.StereoLayout").value_or("");
+    if (const auto ipd_mm = number("Xmp.eyelevel.InterpupillaryDistanceMillimeters")) {
+      record.ipd_m = *ipd_mm / 1000.0;
+    }
+    return record;
+  } catch (const std::exception& e) {
+    spdlog::debug("{}: no EyeLevel record read: {}", path.string(), e.what());
+    return std::nullopt;
+  }
+}
+
 void WritePanoMetadata(const std::filesystem::path& path, const PanoOutputMetadata& meta) {
   const std::string ext = LowerExtension(path);
   if (ext != ".jpg" && ext != ".jpeg" && ext != ".png") {

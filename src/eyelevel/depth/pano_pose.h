@@ -62,6 +62,19 @@ struct PanoOutputMetadata {
   std::filesystem::path source;
 };
 
+// What a panorama EyeLevel wrote says of how it was made (the eyelevel: properties above).
+struct EyeLevelRecord {
+  std::optional<double> shift_m;  // eyelevel:EyeShiftMeters.
+  std::string method;             // eyelevel:Method ("" when absent).
+  std::string stereo_layout;      // eyelevel:StereoLayout ("" = mono).
+  std::optional<double> ipd_m;    // eyelevel:InterpupillaryDistanceMillimeters / 1000.
+};
+
+// Reads the EyeLevelRecord of `path`; nullopt when it has no eyelevel:EyeShiftMeters, or it is
+// not a file exiv2 can read (an EXR, a damaged file). Never throws Error for the file's content:
+// it decides whether a batch output is already done. Thread-safe.
+std::optional<EyeLevelRecord> ReadEyeLevelRecord(const std::filesystem::path& path);
+
 // Writes Photo Sphere XMP (GPano:ProjectionType equirectangular, UsePanoramaViewer, the full and
 // cropped sizes, the pose when known; none for packed stereo; and the eyelevel: properties above)
 // into the JPEG or PNG `path`, in place, and carries the EXIF and ICC profile of `meta.source`

@@ -436,9 +436,15 @@ void WriteInspectionSheet(const AdaptOptions& options, const AdaptInputs& inputs
 
 }  // namespace
 
-AdaptReport RunAdapt(const AdaptOptions& options) {
+AdaptReport RunAdapt(const AdaptOptions& options, AdaptModels* models,
+                     const AdaptStageCallback& on_stage) {
   ScopedTimer total("adapt");
   options.Check();
+  AdaptModels local_models;
+  if (!models) models = &local_models;
+  auto stage = [&](std::string_view name, double fraction) {
+    if (on_stage) on_stage(name, fraction);
+  };
   CheckInputFile(options.input, "input panorama");
   if (!options.depth.empty()) CheckInputFile(options.depth, "depth map");
   if (!options.labels.empty()) CheckInputFile(options.labels, "label map");
@@ -471,6 +477,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
 
   AdaptReport report;
   std::optional<FloorFit> estimated_floor;
+  stage(options.depth.empty() ? "estimate depth" : "read inputs", 0.0);
   AdaptInputs inputs = [&] {
     ScopedTimer timer("read inputs");
     if (!options.depth.empty()) {
@@ -479,8 +486,13 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     AdaptInputs estimated;
     estimated.color = ReadColor(options.input);
     CheckPanoramaShape(options.input, estimated.color.rgb.width(), estimated.color.rgb.height());
-    const std::shared_ptr<const DepthNetwork> network =
-        LoadDepthNetwork(options.depth_weights, options.models_dir);
+    if (!models->depth_network || models->depth_weights != options.depth_weights ||
+        models->depth_models_dir != options.models_dir) {
+      models->depth_network = LoadDepthNetwork(options.depth_weights, options.models_dir);
+      models->depth_weights = options.depth_weights;
+      models->depth_models_dir = options.models_dir;
+    }
+    const std::shared_ptr<const DepthNetwork> network = models->depth_network;
     DepthEstimateOptions estimate;
     estimate.capture_height_m = options.capture_height_m;
     DepthEstimate e = EstimateDepth(NetworkInput(estimated.color), *network, estimate);
@@ -537,6 +549,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
   AdaptedView view;
   std::optional<AdaptedView> stereo_view;  // Packed, in the levelled frame.
   if (options.method == AdaptMethod::kParallax) {
+    stage("render", 0.5);
     ParallaxOptions parallax;
     parallax.shift_m = options.shift_m;
     parallax.max_depth_slope = options.max_depth_slope;
@@ -546,10 +559,16 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
     ParallaxResult result = RenderParallax(inputs.color.rgb, inputs.depth, parallax);
     view = {std::move(result.color), std::move(result.depth), std::move(result.hole_mask)};
   } else {
-    InpainterOptions inpainter_options;
-    inpainter_options.models_dir = options.models_dir;
-    const std::unique_ptr<Inpainter> inpainter =
-        MakeInpainter(options.inpainter, inpainter_options);
+    stage("build LDI", 0.3);
+    if (!models->inpainter || models->inpainter_kind != options.inpainter ||
+        models->inpainter_models_dir != options.models_dir) {
+      InpainterOptions inpainter_options;
+      inpainter_options.models_dir = options.models_dir;
+      models->inpainter = MakeInpainter(options.inpainter, inpainter_options);
+      models->inpainter_kind = options.inpainter;
+      models->inpainter_models_dir = options.models_dir;
+    }
+    const Inpainter* inpainter = models->inpainter.get();
     LdiBuildOptions build = options.ldi;
     build.max_shift_m = std::max(build.max_shift_m, std::abs(options.shift_m));
     LdiBuildStats stats;
@@ -582,6 +601,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
       report.written.push_back(exported.glb);
       report.written.push_back(exported.manifest);
     }
+    stage("render", 0.85);
     if (options.stereo) {
       ScopedTimer timer("render (ldi, stereo)");
       StereoRenderOptions render;
@@ -647,6 +667,7 @@ AdaptReport RunAdapt(const AdaptOptions& options) {
                     : "ldi (" + std::string(InpainterKindName(options.inpainter)) + ")";
   meta.source = options.input;
   outputs_spec.metadata = meta;
+  stage("write", 0.95);
   std::vector<fs::path> written;
   WriteAdaptedView(stereo_view ? *stereo_view : view, inputs.color.encoding, outputs_spec,
                    &written);

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -19,6 +21,8 @@
 #include "eyelevel/render/stereo_render.h"
 
 namespace eyelevel {
+
+class DepthNetwork;
 
 enum class AdaptMethod {
   kLdi,       // Layered depth image with inpainted hidden layers (paper Sec. 4.2; the default).
@@ -87,9 +91,26 @@ struct AdaptReport {
   double seconds = 0.0;                        // Wall time of the whole run.
 };
 
+// Networks loaded by one RunAdapt and kept for the next (a batch loads them once). A network is
+// reloaded when a run asks for other weights or another inpainter.
+struct AdaptModels {
+  std::shared_ptr<const DepthNetwork> depth_network;
+  std::filesystem::path depth_weights;  // What depth_network was loaded for (as requested).
+  std::string depth_models_dir;
+  std::unique_ptr<Inpainter> inpainter;
+  InpainterKind inpainter_kind = InpainterKind::kLearned;
+  std::string inpainter_models_dir;
+};
+
+// Where a run is, for progress displays: the stage just begun and the share of the run done.
+using AdaptStageCallback = std::function<void(std::string_view stage, double fraction)>;
+
 // Reads the inputs, checks them (one clear Error per problem), renders and writes the outputs
 // atomically. Warnings (depth resampled, shift beyond the nearest surface) go to the log.
-AdaptReport RunAdapt(const AdaptOptions& options);
+// `models` (may be null) supplies and keeps the networks; `on_stage` (may be empty) hears of
+// each stage.
+AdaptReport RunAdapt(const AdaptOptions& options, AdaptModels* models = nullptr,
+                     const AdaptStageCallback& on_stage = {});
 
 // Largest eye shift |dy| any method accepts, metres: the LDI builder's limit (builder.h).
 inline constexpr double kMaxEyeShiftM = 5.0;

@@ -6,7 +6,7 @@ target_include_directories(eyelevel PRIVATE ${PROJECT_SOURCE_DIR}/src)
 
 if(EYELEVEL_BUILD_TESTS)
   # End-to-end tests of the binary: real files in, exit codes and messages out.
-  add_executable(eyelevel_cli_tests cli_test.cc cli_hardening_test.cc)
+  add_executable(eyelevel_cli_tests cli_test.cc cli_hardening_test.cc batch_cli_test.cc)
   target_link_libraries(eyelevel_cli_tests PRIVATE eyelevel_pipeline eyelevel_synth GTest::gtest
                         GTest::gtest_main eyelevel_warnings)
   target_compile_definitions(eyelevel_cli_tests PRIVATE EYELEVEL_BINARY="$<TARGET_FILE:eyelevel>")

@@ -1,9 +1,14 @@
+#include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "eyelevel/pipeline/adapt.h"
+#include "eyelevel/pipeline/batch.h"
 #include "eyelevel/tools/commands.h"
 #include "eyelevel/tools/parse.h"
 #include "eyelevel/util/log.h"
@@ -13,6 +18,9 @@ namespace {
 
 struct AdaptArgs {
   AdaptOptions options;
+  std::vector<std::filesystem::path> inputs;
+  BatchOptions batch;
+  bool json = false;
   std::optional<double> shift_m, capture_height_m, eye_height_m;
   std::string depth_units = "mm";
   std::optional<double> depth_scale;
@@ -33,13 +41,35 @@ void RegisterAdaptCommand(CLI::App& app) {
       "Example: eyelevel adapt pano.jpg --capture-height-m 1.40 --eye-height-m 1.65 -o "
       "adapted.png\n"
       "Without --depth, depth and labels are estimated by the shipped network; "
-      "--capture-height-m then also sets their metric scale (floor fit).");
+      "--capture-height-m then also sets their metric scale (floor fit).\n"
+      "Many panoramas: eyelevel adapt a.jpg b.jpg photos/ --capture-height-m 1.40 "
+      "--eye-height-m 1.65 --output-dir adapted/ (the networks load once; a bad file is "
+      "reported and the rest go on; exit code 1 when any failed)");
   AdaptOptions& o = args->options;
-  cmd->add_option("input", o.input, "Equirect panorama (2:1): PNG, JPEG, WebP, TIFF, EXR or HDR")
+  cmd->add_option("input", args->inputs,
+                  "Equirect panorama (2:1): PNG, JPEG, WebP, TIFF, EXR or HDR; with --output-dir "
+                  "any number of panoramas and folders (their .png .jpg .jpeg .webp .tif .tiff "
+                  ".exr .hdr files)")
       ->required();
   cmd->add_option("-o,--output", o.output,
-                  "Adapted panorama; .png/.jpg keep 8-bit sRGB, .exr writes linear float")
-      ->required();
+                  "Adapted panorama; .png/.jpg keep 8-bit sRGB, .exr writes linear float (one "
+                  "input; a batch uses --output-dir)");
+  cmd->add_option("--output-dir", args->batch.output_dir,
+                  "Batch: write every output into this existing folder, named by --name");
+  cmd->add_option("--name", args->batch.name_template,
+                  "Batch: output name template with {stem} (input name without extension), {ext} "
+                  "(the input's format when adapt writes it - png, jpg, jpeg, exr - else png, or "
+                  "exr for .hdr), {shift_mm} (signed) and {eye_mm}; default "
+                  "{stem}_eye{eye_mm}mm.{ext} with heights, else {stem}_shift{shift_mm}mm.{ext}");
+  cmd->add_flag("--recursive", args->batch.recursive,
+                "Batch: also take the panoramas in the subfolders of folder inputs");
+  cmd->add_flag("--force", args->batch.force,
+                "Batch: redo outputs that are already done (by default an output newer than its "
+                "input whose EyeLevel XMP records the same shift, method and stereo layout is "
+                "skipped)");
+  cmd->add_flag("--json", args->json,
+                "Batch: print the report as JSON on stdout (done, skipped, failed, seconds, and "
+                "per file: input, output, status, error, seconds, hole_fraction)");
   cmd->add_option("--shift-m", args->shift_m,
                   "Vertical eye shift DY in metres, positive = eye moves up");
   cmd->add_option("--capture-height-m", args->capture_height_m,
@@ -134,6 +164,28 @@ void RegisterAdaptCommand(CLI::App& app) {
     for (const std::string& text : args->perspectives) {
       opt.perspectives.push_back(PerspectiveCamera::Parse(text));
     }
+    const bool batch = !args->batch.output_dir.empty() || args->inputs.size() > 1 ||
+                       std::filesystem::is_directory(args->inputs.front());
+    if (batch) {
+      if (!opt.output.empty()) {
+        throw Error("-o names one output; for several inputs or a folder use --output-dir");
+      }
+      args->batch.inputs = args->inputs;
+      const BatchReport report = RunAdaptBatch(opt, args->batch);
+      spdlog::info("batch: {} done, {} skipped (already done), {} failed, in {:.1f} s", report.done,
+                   report.skipped, report.failed, report.seconds);
+      if (args->json) std::printf("%s\n", BatchReportJson(report).dump(2).c_str());
+      if (report.failed > 0) {
+        throw Error(std::to_string(report.failed) + " of " + std::to_string(report.items.size()) +
+                    " panoramas failed (listed above)");
+      }
+      return;
+    }
+    if (args->json || args->batch.recursive || args->batch.force ||
+        !args->batch.name_template.empty()) {
+      throw Error("--json, --recursive, --force and --name belong to a batch (--output-dir)");
+    }
+    opt.input = args->inputs.front();
     const AdaptReport report = RunAdapt(opt);
     spdlog::info("adapted {} for a shift of {:+.3f} m in {:.2f} s ({:.2f}% disoccluded)",
                  opt.input.string(), opt.shift_m, report.seconds, 100.0 * report.hole_fraction);

@@ -140,8 +140,10 @@ std::optional<EyeLevelRecord> ReadEyeLevelRecord(const std::filesystem::path& pa
 
 void WritePanoMetadata(const std::filesystem::path& path, const PanoOutputMetadata& meta) {
   const std::string ext = LowerExtension(path);
-  if (ext != ".jpg" && ext != ".jpeg" && ext != ".png") {
-    throw Error(path.string() + ": panorama metadata is written to JPEG and PNG files only");
+  if (ext != ".jpg" && ext != ".jpeg" && ext != ".png" && ext != ".webp" && ext != ".tif" &&
+      ext != ".tiff") {
+    throw Error(path.string() +
+                ": panorama metadata is written to JPEG, PNG, WebP and TIFF files only");
   }
   InitialiseExiv2();
   const std::lock_guard<std::mutex> lock(Exiv2Mutex());

@@ -77,9 +77,10 @@ std::optional<EyeLevelRecord> ReadEyeLevelRecord(const std::filesystem::path& pa
 
 // Writes Photo Sphere XMP (GPano:ProjectionType equirectangular, UsePanoramaViewer, the full and
 // cropped sizes, the pose when known; none for packed stereo; and the eyelevel: properties above)
-// into the JPEG or PNG `path`, in place, and carries the EXIF and ICC profile of `meta.source`
-// over. Metadata that a source holds but exiv2 cannot read is left out (logged at debug level),
-// never an error. Throws Error when `path` is not a JPEG or PNG or cannot be rewritten.
+// into the JPEG, PNG, WebP or TIFF `path`, in place, and carries the EXIF and ICC profile of
+// `meta.source` over. Metadata that a source holds but exiv2 cannot read is left out (logged at
+// debug level), never an error. Throws Error when `path` is not one of those formats or cannot
+// be rewritten.
 // Thread-safe.
 void WritePanoMetadata(const std::filesystem::path& path, const PanoOutputMetadata& meta);
 

@@ -314,9 +314,11 @@ ImageHeader TiffHeader(const fs::path& path, const std::string& what) {
   uint32_t width = 0, height = 0;
   const bool ok = TIFFGetField(tiff, TIFFTAG_IMAGEWIDTH, &width) == 1 &&
                   TIFFGetField(tiff, TIFFTAG_IMAGELENGTH, &height) == 1;
+  uint16_t bits = 8;  // The TIFF default when the tag is absent is 1; colour files carry it.
+  if (TIFFGetField(tiff, TIFFTAG_BITSPERSAMPLE, &bits) != 1) bits = 8;
   TIFFClose(tiff);
   if (!ok) BadHeader(path, what, ImageFormat::kTiff, "no image size");
-  return {ImageFormat::kTiff, width, height};
+  return {ImageFormat::kTiff, width, height, bits};
 }
 
 // OpenEXR: magic, version, then attributes (name\0 type\0 int32 size, value) up to an empty name;
@@ -352,7 +354,7 @@ ImageHeader ExrHeader(const fs::path& path, const std::string& what,
       const int64_t x0 = LittleEndian32(b.data() + pos), y0 = LittleEndian32(b.data() + pos + 4);
       const int64_t x1 = LittleEndian32(b.data() + pos + 8),
                     y1 = LittleEndian32(b.data() + pos + 12);
-      header = ImageHeader{ImageFormat::kExr, x1 - x0 + 1, y1 - y0 + 1};
+      header = ImageHeader{ImageFormat::kExr, x1 - x0 + 1, y1 - y0 + 1, 32};
     }
     pos += static_cast<size_t>(size);
   }
@@ -383,8 +385,8 @@ ImageHeader HdrHeader(const fs::path& path, const std::string& what,
                                  &b2, &n2, &tail) != 6) {
     BadHeader(path, what, ImageFormat::kHdr, "no resolution line");
   }
-  if (a2 == 'Y') return {ImageFormat::kHdr, n2, n1};
-  return {ImageFormat::kHdr, n1, n2};
+  if (a2 == 'Y') return {ImageFormat::kHdr, n2, n1, 32};
+  return {ImageFormat::kHdr, n1, n2, 32};
 }
 
 ImageHeader HeaderOf(const fs::path& path, const std::string& what, ImageFormat format,
@@ -394,14 +396,15 @@ ImageHeader HeaderOf(const fs::path& path, const std::string& what, ImageFormat 
       if (b.size() < 24 || std::memcmp(b.data() + 12, "IHDR", 4) != 0) {
         BadHeader(path, what, format, "no IHDR chunk");
       }
-      return {format, BigEndian32(b.data() + 16), BigEndian32(b.data() + 20)};
+      if (b.size() < 25) BadHeader(path, what, format, "IHDR chunk cut short");
+      return {format, BigEndian32(b.data() + 16), BigEndian32(b.data() + 20), b[24]};
     }
     case ImageFormat::kJpeg: {
       JpegError error;
       JpegHandle h;
       InstallJpegHandlers(h, error);
       if (!JpegReadInfo(h, error, b)) BadHeader(path, what, format, error.message);
-      return {format, h.cinfo.image_width, h.cinfo.image_height};
+      return {format, h.cinfo.image_width, h.cinfo.image_height, h.cinfo.data_precision};
     }
     case ImageFormat::kWebp: {
       int width = 0, height = 0;

@@ -22,6 +22,9 @@ struct ImageHeader {
   ImageFormat format = ImageFormat::kPng;
   int64_t width = 0;
   int64_t height = 0;
+  // Bits per channel: 8 (JPEG, WebP, 8-bit PNG/TIFF), 16 (16-bit PNG/TIFF), 1-4 for low-depth
+  // PNG, 32 for float EXR, TIFF and Radiance HDR (16 for half-float EXR is reported as 32).
+  int bits = 8;
 };
 
 // Human-readable format name ("PNG", "JPEG", ...).

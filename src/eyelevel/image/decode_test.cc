@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
@@ -157,10 +158,22 @@ TEST_F(DecodeTest, PixelLimitAppliesToEveryFormat) {
   cv::Mat hdr_image;
   image.convertTo(hdr_image, CV_32FC3, 1.0 / 255);
   ASSERT_TRUE(cv::imwrite(Path("i.hdr").string(), hdr_image));
-  for (const char* name : {"i.png", "i.jpg", "i.webp", "i.tif", "i.exr", "i.hdr"}) {
+  cv::Mat image16;
+  image.convertTo(image16, CV_16UC3, 257.0);
+  ASSERT_TRUE(cv::imwrite(Path("i16.png").string(), image16));
+  ASSERT_TRUE(cv::imwrite(Path("i16.tif").string(), image16));
+  for (const auto& [name, bits] : std::vector<std::pair<const char*, int>>{{"i.png", 8},
+                                                                           {"i.jpg", 8},
+                                                                           {"i.webp", 8},
+                                                                           {"i.tif", 8},
+                                                                           {"i.exr", 32},
+                                                                           {"i.hdr", 32},
+                                                                           {"i16.png", 16},
+                                                                           {"i16.tif", 16}}) {
     const ImageHeader header = ReadImageHeader(Path(name), "test image");
     EXPECT_EQ(header.width, 64) << name;
     EXPECT_EQ(header.height, 32) << name;
+    EXPECT_EQ(header.bits, bits) << name;
     EXPECT_EQ(DecodeImageFile(Path(name), "test image").cols, 64) << name;
   }
   SetMaxImagePixels(64 * 32 - 1);

@@ -237,15 +237,18 @@ void WriteColor(const fs::path& path, const ColorImage& image, bool sixteen_bit,
   const bool png = ext == ".png";
   const bool jpeg = ext == ".jpg" || ext == ".jpeg";
   const bool exr = ext == ".exr";
-  if (!png && !jpeg && !exr) {
+  const bool webp = ext == ".webp";
+  const bool tiff = ext == ".tif" || ext == ".tiff";
+  if (!png && !jpeg && !exr && !webp && !tiff) {
     throw Error(path.string() + ": cannot write image with extension \"" + ext +
-                "\" (use .png, .jpg, .jpeg or .exr)");
+                "\" (use .png, .jpg, .jpeg, .webp, .tif, .tiff or .exr)");
   }
-  if (jpeg && sixteen_bit) {
-    throw Error(path.string() + ": JPEG is 8-bit only (use .png for 16-bit output)");
+  if ((jpeg || webp) && sixteen_bit) {
+    throw Error(path.string() + ": " + (jpeg ? "JPEG" : "WebP") +
+                " is 8-bit only (use .png or .tif for 16-bit output)");
   }
-  if (jpeg && (jpeg_quality < 1 || jpeg_quality > 100)) {
-    throw Error(path.string() + ": JPEG quality must be in [1, 100] (got " +
+  if ((jpeg || webp) && (jpeg_quality < 1 || jpeg_quality > 100)) {
+    throw Error(path.string() + ": JPEG/WebP quality must be in [1, 100] (got " +
                 std::to_string(jpeg_quality) + ")");
   }
   if (image.rgb.empty()) throw Error(path.string() + ": cannot write an empty image");
@@ -256,11 +259,12 @@ void WriteColor(const fs::path& path, const ColorImage& image, bool sixteen_bit,
   if (exr) {
     mat = PackBgr<float>(image, ColorEncoding::kLinear, CV_32FC3, 1.0);
     params = {cv::IMWRITE_EXR_TYPE, cv::IMWRITE_EXR_TYPE_FLOAT};
-  } else if (png && sixteen_bit) {
+  } else if (sixteen_bit) {
     mat = PackBgr<uint16_t>(image, ColorEncoding::kSrgb, CV_16UC3, 65535.0);
   } else {
     mat = PackBgr<uint8_t>(image, ColorEncoding::kSrgb, CV_8UC3, 255.0);
     if (jpeg) params = {cv::IMWRITE_JPEG_QUALITY, jpeg_quality};
+    if (webp) params = {cv::IMWRITE_WEBP_QUALITY, jpeg_quality};
   }
   WriteMat(path, mat, params, "image");
 }

@@ -16,9 +16,10 @@ namespace eyelevel {
 // alpha is dropped.
 ColorImage ReadColor(const std::filesystem::path& path);
 
-// Writes a colour image; the format follows the extension: .png (8-bit, or 16-bit when
-// `sixteen_bit`), .jpg/.jpeg (quality `jpeg_quality`), .exr (float, linear). Values are converted
-// from image.encoding to the file's encoding (sRGB for PNG/JPEG, linear for EXR) and clamped.
+// Writes a colour image; the format follows the extension: .png and .tif/.tiff (8-bit, or 16-bit
+// when `sixteen_bit`), .jpg/.jpeg and .webp (8-bit, quality `jpeg_quality`), .exr (float,
+// linear). Values are converted from image.encoding to the file's encoding (sRGB for the integer
+// formats, linear for EXR) and clamped.
 void WriteColor(const std::filesystem::path& path, const ColorImage& image,
                 bool sixteen_bit = false, int jpeg_quality = 95);
 

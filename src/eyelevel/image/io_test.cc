@@ -425,12 +425,34 @@ TEST_F(IoTest, ReadsRadianceHdrAsLinear) {
 
 TEST_F(IoTest, UnknownOutputExtensionIsRejected) {
   const ColorImage image = Pattern8(2, 2);
-  for (const std::string name : {"out.bmp", "out.tif", "out.webp", "out"}) {
+  for (const std::string name : {"out.bmp", "out.gif", "out"}) {
     const fs::path path = Path(name);
     EXPECT_THAT(ErrorMessage([&] { WriteColor(path, image); }), OneLineNaming(path)) << name;
   }
   EXPECT_THAT(ErrorMessage([&] { WriteColor(Path("x.bmp"), image); }), HasSubstr(".bmp"));
   EXPECT_TRUE(Entries().empty());
+}
+
+TEST_F(IoTest, WebpAndTiffOutputs) {
+  const ColorImage image = Pattern8(16, 8);
+  WriteColor(Path("a.tif"), image);
+  WriteColor(Path("a16.tiff"), image, true);
+  WriteColor(Path("a.webp"), image, false, 100);
+  EXPECT_EQ(cv::imread(Path("a.tif").string(), cv::IMREAD_UNCHANGED).type(), CV_8UC3);
+  EXPECT_EQ(cv::imread(Path("a16.tiff").string(), cv::IMREAD_UNCHANGED).type(), CV_16UC3);
+  for (const char* name : {"a.tif", "a16.tiff"}) {  // Lossless.
+    const ColorImage read = ReadColor(Path(name));
+    ASSERT_TRUE(read.rgb.SameShape(image.rgb)) << name;
+    for (size_t i = 0; i < image.rgb.values().size(); ++i) {
+      ASSERT_NEAR(read.rgb.values()[i], image.rgb.values()[i], 1e-6) << name << " " << i;
+    }
+  }
+  const ColorImage webp = ReadColor(Path("a.webp"));
+  ASSERT_TRUE(webp.rgb.SameShape(image.rgb));
+  EXPECT_THAT(ErrorMessage([&] { WriteColor(Path("b.webp"), image, true); }),
+              HasSubstr("8-bit only"));
+  EXPECT_THAT(ErrorMessage([&] { WriteColor(Path("b.webp"), image, false, 0); }),
+              HasSubstr("quality"));
 }
 
 TEST_F(IoTest, EmptyImageIsRejected) {

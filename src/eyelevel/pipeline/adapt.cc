@@ -10,6 +10,7 @@
 #include "eyelevel/depth/pano_pose.h"
 #include "eyelevel/export/gltf_export.h"
 #include "eyelevel/geometry/sphere.h"
+#include "eyelevel/image/decode.h"
 #include "eyelevel/image/resample.h"
 #include "eyelevel/image/visualize.h"
 #include "eyelevel/ldi/ldi_io.h"
@@ -27,8 +28,10 @@ std::string SizeText(int w, int h) { return std::to_string(w) + "x" + std::to_st
 
 void CheckColorExtension(const fs::path& path, const std::string& what) {
   const std::string ext = LowerExtension(path);
-  if (ext != ".png" && ext != ".jpg" && ext != ".jpeg" && ext != ".exr") {
-    throw Error(path.string() + ": " + what + " must end in .png, .jpg, .jpeg or .exr");
+  if (ext != ".png" && ext != ".jpg" && ext != ".jpeg" && ext != ".exr" && ext != ".webp" &&
+      ext != ".tif" && ext != ".tiff") {
+    throw Error(path.string() + ": " + what +
+                " must end in .png, .jpg, .jpeg, .webp, .tif, .tiff or .exr");
   }
 }
 
@@ -328,11 +331,11 @@ void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const Vie
     meta.width = w;
     meta.height = h;
     WriteAtomically(outputs.output, [&](const fs::path& temp) {
-      WriteColor(temp, {color, encoding}, false, outputs.jpeg_quality);
+      WriteColor(temp, {color, encoding}, outputs.sixteen_bit, outputs.jpeg_quality);
       WritePanoMetadata(temp, meta);
     });
   } else {
-    WriteColor(outputs.output, {color, encoding}, false, outputs.jpeg_quality);
+    WriteColor(outputs.output, {color, encoding}, outputs.sixteen_bit, outputs.jpeg_quality);
   }
   written->push_back(outputs.output);
   if (!outputs.hole_mask_out.empty()) {
@@ -346,7 +349,7 @@ void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const Vie
   for (const PerspectiveCamera& camera : outputs.perspectives) {
     const fs::path path = PerspectiveOutputPath(outputs.output, camera);
     // Perspective views sample the full-resolution render.
-    WriteColor(path, {EquirectToPerspective(view.color, camera), encoding}, false,
+    WriteColor(path, {EquirectToPerspective(view.color, camera), encoding}, outputs.sixteen_bit,
                outputs.jpeg_quality);
     written->push_back(path);
   }
@@ -645,10 +648,23 @@ AdaptReport RunAdapt(const AdaptOptions& options, AdaptModels* models,
   report.hole_fraction =
       static_cast<double>(holes) / std::max<size_t>(1, view.hole_mask.num_pixels());
 
-  ViewOutputs outputs_spec{options.output,        options.width,     options.height,
-                           options.hole_mask_out, options.depth_out, options.perspectives,
-                           options.jpeg_quality,  std::nullopt,      std::nullopt,
-                           kDefaultIpdM};
+  ViewOutputs outputs_spec{options.output,
+                           options.width,
+                           options.height,
+                           options.hole_mask_out,
+                           options.depth_out,
+                           options.perspectives,
+                           options.jpeg_quality,
+                           std::nullopt,
+                           std::nullopt,
+                           kDefaultIpdM,
+                           false};
+  {
+    // More than 8 bits per channel in (16-bit PNG/TIFF, EXR, HDR): 16 out where the format has it.
+    const std::string ext = LowerExtension(options.output);
+    outputs_spec.sixteen_bit = (ext == ".png" || ext == ".tif" || ext == ".tiff") &&
+                               ReadImageHeader(options.input, "input panorama").bits > 8;
+  }
   PanoOutputMetadata meta;
   meta.pose = ReadPanoPoseIfAny(options.input);
   if (stereo_view) {

@@ -33,11 +33,13 @@ enum class AdaptMethod {
 AdaptMethod ParseAdaptMethod(const std::string& name);
 
 struct AdaptOptions {
-  std::filesystem::path input;   // Equirect panorama (2:1), any supported format.
-  std::filesystem::path output;  // Adapted panorama (.png, .jpg, .exr).
-  std::filesystem::path depth;   // Radial depth map of the input; empty = estimate it.
-  DepthReadOptions depth_read;   // How integer depth files convert to metres.
-  double shift_m = 0.0;          // Eye shift dy in metres, positive = up.
+  std::filesystem::path input;  // Equirect panorama (2:1), any supported format.
+  // Adapted panorama (.png, .jpg, .webp, .tif, .exr); PNG and TIFF are 16-bit when the input
+  // has more than 8 bits per channel (16-bit PNG/TIFF, EXR, HDR).
+  std::filesystem::path output;
+  std::filesystem::path depth;  // Radial depth map of the input; empty = estimate it.
+  DepthReadOptions depth_read;  // How integer depth files convert to metres.
+  double shift_m = 0.0;         // Eye shift dy in metres, positive = up.
   AdaptMethod method = AdaptMethod::kLdi;
   std::filesystem::path labels;  // Optional semantic labels (uint8 PNG) guiding the LDI's edges.
   // Optional occlusion-boundary map of the input (`estimate --boundary-out`), with `depth` only:
@@ -168,13 +170,15 @@ struct ViewOutputs {
   std::filesystem::path hole_mask_out;
   std::filesystem::path depth_out;
   std::vector<PerspectiveCamera> perspectives;
-  int jpeg_quality = 95;
+  int jpeg_quality = 95;  // JPEG and WebP.
   // Photo Sphere XMP and the source's EXIF / ICC for a JPEG or PNG panorama output (its size is
   // filled in); nullopt = none.
   std::optional<PanoOutputMetadata> metadata;
   // Omnidirectional stereo (ldi render): both eyes packed in this layout, width x height each.
   std::optional<StereoLayout> stereo;
   double ipd_m = kDefaultIpdM;
+  // PNG and TIFF panoramas (and views) at 16 bits per channel: the input had more than 8.
+  bool sixteen_bit = false;
 };
 // Both eyes of a stereo render, each resized to width x height when non-zero (0 x 0 = the LDI
 // size), packed in `layout`: colour, depth and hole mask alike.

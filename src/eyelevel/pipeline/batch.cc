@@ -170,7 +170,8 @@ std::string BatchOutputName(const fs::path& input, const std::string& name_templ
                             const BatchNameFields& fields) {
   const std::string in_ext = LowerExtension(input);
   std::string ext = "png";
-  if (in_ext == ".jpg" || in_ext == ".jpeg" || in_ext == ".png" || in_ext == ".exr") {
+  if (in_ext != ".hdr" && std::find(kBatchInputExtensions.begin(), kBatchInputExtensions.end(),
+                                    in_ext) != kBatchInputExtensions.end()) {
     ext = input.extension().string().substr(1);
   } else if (in_ext == ".hdr") {
     ext = "exr";

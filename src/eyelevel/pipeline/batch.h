@@ -27,9 +27,9 @@ std::vector<std::filesystem::path> ExpandBatchInputs(
     const std::vector<std::filesystem::path>& inputs, bool recursive);
 
 // What an output name template may use: {stem} (the input's name without extension), {ext}
-// (the output format: the input's when adapt writes it - png, jpg, jpeg, exr - else png, or exr
-// for .hdr), {shift_mm} (the eye shift in signed millimetres, e.g. +250) and {eye_mm} (the eye
-// height in millimetres; only with a known capture height).
+// (the output format: the input's, exr for .hdr, png for any other), {shift_mm} (the eye shift in
+// signed millimetres, e.g. +250) and {eye_mm} (the eye height in millimetres; only with a known
+// capture height).
 struct BatchNameFields {
   double shift_m = 0.0;
   std::optional<double> eye_height_m;

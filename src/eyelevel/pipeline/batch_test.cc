@@ -49,7 +49,8 @@ TEST(BatchNameTest, TemplatesFillEveryPlaceholderAndRefuseBadOnes) {
   fields.eye_height_m = 1.65;
   EXPECT_EQ(BatchOutputName("in/pano.JPEG", DefaultBatchNameTemplate(fields), fields),
             "pano_eye1650mm.JPEG");
-  EXPECT_EQ(BatchOutputName("in/pano.webp", "{stem}.{ext}", fields), "pano.png");
+  EXPECT_EQ(BatchOutputName("in/pano.webp", "{stem}.{ext}", fields), "pano.webp");
+  EXPECT_EQ(BatchOutputName("in/pano.bmp", "{stem}.{ext}", fields), "pano.png");
   EXPECT_EQ(BatchOutputName("in/sky.hdr", "{stem}.{ext}", fields), "sky.exr");
   EXPECT_EQ(BatchOutputName("in/pano.tif", "{stem}_{shift_mm}.jpg", fields), "pano_+250.jpg");
   fields.shift_m = -0.1;

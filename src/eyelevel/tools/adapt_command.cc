@@ -52,14 +52,14 @@ void RegisterAdaptCommand(CLI::App& app) {
                   ".exr .hdr files)")
       ->required();
   cmd->add_option("-o,--output", o.output,
-                  "Adapted panorama; .png/.jpg keep 8-bit sRGB, .exr writes linear float (one "
-                  "input; a batch uses --output-dir)");
+                  "Adapted panorama: .png, .jpg, .webp, .tif or .exr (linear float); PNG and TIFF "
+                  "are 16-bit when the input has more than 8 bits per channel (one input; a batch "
+                  "uses --output-dir)");
   cmd->add_option("--output-dir", args->batch.output_dir,
                   "Batch: write every output into this existing folder, named by --name");
   cmd->add_option("--name", args->batch.name_template,
                   "Batch: output name template with {stem} (input name without extension), {ext} "
-                  "(the input's format when adapt writes it - png, jpg, jpeg, exr - else png, or "
-                  "exr for .hdr), {shift_mm} (signed) and {eye_mm}; default "
+                  "(the input's format; exr for .hdr), {shift_mm} (signed) and {eye_mm}; default "
                   "{stem}_eye{eye_mm}mm.{ext} with heights, else {stem}_shift{shift_mm}mm.{ext}");
   cmd->add_flag("--recursive", args->batch.recursive,
                 "Batch: also take the panoramas in the subfolders of folder inputs");
@@ -133,7 +133,8 @@ void RegisterAdaptCommand(CLI::App& app) {
                   "Also write a headset-like view yaw,pitch,hfov,WxH (degrees; yaw > 0 turns "
                   "right, pitch > 0 looks up) as OUTPUT_STEM_yawY_pitchP_hfovF.EXT; repeatable")
       ->allow_extra_args(false);
-  cmd->add_option("--jpeg-quality", o.jpeg_quality, "JPEG quality 1-100")->capture_default_str();
+  cmd->add_option("--jpeg-quality", o.jpeg_quality, "JPEG and WebP quality 1-100")
+      ->capture_default_str();
   AddStereoOptions(cmd, args->stereo);
   cmd->add_option("--inspect-out", o.inspect_out,
                   "Also write a PNG contact sheet of what the run saw and made, in the frame of "

@@ -14,12 +14,18 @@ import {
   vrUnavailableReason,
   yawPitchFromForward,
 } from './params.js';
+import { FRINGE_ALPHA, buildFringes } from './fringe.js';
 import { createUi } from './ui.js';
 
 const NEAR_M = 0.05;
 const FAR_M = 5000; // the sky mesh is at 1000 m around the capture eye
 const TIMING_WINDOW = 60; // frames in the rolling frame-time medians
 const LEFT_EYE_LAYER = 1; // three.js renders layer 1 for the left eye only, 2 for the right
+// Draw order (fringe.js): the layer meshes (opaque), then the fringes blended over the surfaces
+// behind them, then the fringes where nothing lies behind them.
+const FRINGE_OVER_SURFACE_ORDER = 1;
+const FRINGE_OVER_HOLE_ORDER = 2;
+const WIDE_FRINGE_OVER_HOLE_ORDER = 3;
 
 const { params, warnings } = parseParams(window.location.search);
 
@@ -40,6 +46,7 @@ const state = {
   dirty: true, // desktop renders only when something changed (or the gyro is on)
   gyro: null, // {alpha, beta, gamma, screen} from deviceorientation, when enabled
   monoLayers: false, // scene meshes are on the left-eye layer only (a runtime with one real view)
+  fringes: true, // draw the soft layer borders (fringe.js); off only for comparisons (setFringes)
 };
 
 const stats = {
@@ -48,7 +55,9 @@ const stats = {
   syncFrameTimeMs: null, // median: renderer.render + a 1-pixel readPixels (waits for the GPU)
   rafIntervalMs: null, // median interval between rendered frames
   triangles: 0, // triangles in the loaded scene (index count / 3)
-  trianglesDrawn: 0, // triangles submitted in the last frame (all views)
+  trianglesDrawn: 0, // triangles of the scene's layer meshes submitted in the last frame (all views)
+  fringeTriangles: 0, // triangles of the soft layer borders (fringe.js), drawn 3 times a view
+  fringeTrianglesDrawn: 0, // fringe triangles submitted in the last frame (all views and passes)
   manifestTriangles: null, // what the manifest says
 };
 
@@ -70,8 +79,10 @@ let pendingCapture = null; // {view, resolve, reject}
 // ---------------------------------------------------------------------------------------------
 // three.js setup.
 const canvas = document.getElementById('view');
-const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, alpha: true });
-renderer.setClearColor(0x000000, 0); // uncovered pixels keep alpha 0 (the tests rely on it)
+// A stencil buffer: each pixel gets at most one fringe blended over it (fringeMaterials).
+const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, alpha: true, stencil: true });
+// Uncovered pixels keep alpha 0: the tests rely on it, and so does the fringe pass over holes.
+renderer.setClearColor(0x000000, 0);
 renderer.outputColorSpace = THREE.SRGBColorSpace;
 renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
 renderer.setSize(window.innerWidth, window.innerHeight, false);
@@ -180,6 +191,133 @@ function disposeScene(object) {
   });
 }
 
+// ---------------------------------------------------------------------------------------------
+// Soft layer borders (fringe.js): the mesh stops at the last sample centre of a cut layer end,
+// where the CPU renderer (`eyelevel ldi render`) draws half a pixel more, blended over what lies
+// behind; without them, cracks up to an LDI pixel wide show the clear colour (black in a
+// headset) along depth edges. Each layer's fringe is drawn three times, after all opaque meshes,
+// with the layer's own texture, depth-tested against the scene and writing no depth:
+//   1. over surfaces: blended at FRINGE_ALPHA over what is drawn behind it (destination alpha
+//      is kept); the stencil lets only the first fringe fragment of a pixel sample blend, so
+//      overlapping strips and fans do not darken twice, and the triangles are ordered nearest
+//      first (the CPU renderer keeps the nearest fringe of a pixel);
+//   2. over holes: where nothing was drawn (destination alpha 0: the clear colour) the fringe is
+//      shown alone, fully opaque, as the CPU renderer shows a fringe over a hole; where
+//      something was (alpha 1) the pixel is left as it is:
+//        colour = fringe * (1 - dst alpha) + dst * dst alpha;
+//   3. the same with a wider strip (HOLE_FRINGE_PX) for the holes that are left, so both borders
+//      of a wider gap grow into it (each by its half) as the CPU renderer's interpolation fills it.
+// Pass 1 also writes half the fringe into hole pixels, which pass 2 then replaces.
+let fringeTrianglesDrawn = 0; // fringe triangles submitted since renderFrame reset it
+
+function fringeMaterials(source) {
+  const common = {
+    transparent: true, // after the opaque meshes, in renderOrder
+    depthWrite: false,
+    side: THREE.DoubleSide,
+    forceSinglePass: true, // three draws transparent double-sided materials twice otherwise
+    blending: THREE.CustomBlending,
+    blendEquation: THREE.AddEquation,
+  };
+  const overSurface = source.clone();
+  Object.assign(overSurface, common, {
+    opacity: FRINGE_ALPHA,
+    blendSrc: THREE.SrcAlphaFactor,
+    blendDst: THREE.OneMinusSrcAlphaFactor,
+    blendSrcAlpha: THREE.ZeroFactor,
+    blendDstAlpha: THREE.OneFactor,
+    stencilWrite: true,
+    stencilFunc: THREE.EqualStencilFunc,
+    stencilRef: 0,
+    stencilZPass: THREE.IncrementStencilOp,
+  });
+  const overHole = source.clone();
+  Object.assign(overHole, common, {
+    opacity: 1,
+    blendSrc: THREE.OneMinusDstAlphaFactor,
+    blendDst: THREE.DstAlphaFactor,
+    blendSrcAlpha: THREE.OneMinusDstAlphaFactor,
+    blendDstAlpha: THREE.DstAlphaFactor,
+  });
+  return [overSurface, overHole];
+}
+
+// The values of a vertex attribute as a Float32Array: the attribute's own array when it is one,
+// else decoded (interleaved, normalized or quantized accessors), positions moved by `matrix`.
+const vertex = new THREE.Vector3();
+const IDENTITY = new THREE.Matrix4();
+function floatArray(attribute, matrix = null) {
+  const plain = attribute.array instanceof Float32Array && !attribute.isInterleavedBufferAttribute && !attribute.normalized;
+  if (plain && !matrix) return attribute.array;
+  const n = attribute.itemSize;
+  const out = new Float32Array(attribute.count * n);
+  for (let i = 0; i < attribute.count; i++) {
+    if (matrix) {
+      vertex.fromBufferAttribute(attribute, i).applyMatrix4(matrix).toArray(out, 3 * i);
+    } else {
+      out[n * i] = attribute.getX(i);
+      if (n > 1) out[n * i + 1] = attribute.getY(i);
+    }
+  }
+  return out;
+}
+
+// Adds the fringe meshes of the layer meshes of `gltf` (a loaded glTF) to its scene, in the
+// scene's frame (the floor-origin frame of the manifest); returns the number of fringe triangles.
+// Fringe meshes are marked with userData.eyelevelFringe.
+function addFringes(gltf, manifest) {
+  const scene = gltf.scene;
+  const extras = gltf.asset?.extras ?? {};
+  const width = manifest.ldi_width ?? extras.ldi_width;
+  const height = manifest.ldi_height ?? extras.ldi_height;
+  if (!(width > 0 && height > 0)) return 0; // no LDI size: no pixel to measure the fringe in
+  const layers = [];
+  scene.updateMatrixWorld(true); // the loaded scene is not in the page's scene yet: its own frame
+  scene.traverse((object) => {
+    if (object.isMesh && object.geometry.attributes.uv) layers.push(object);
+  });
+  if (layers.length === 0) return 0;
+  const { layers: fringes } = buildFringes(
+    layers.map((mesh) => ({
+      // The glb's nodes have no transforms; a glTF that has them gets its vertices moved.
+      positions: floatArray(mesh.geometry.attributes.position, mesh.matrixWorld.equals(IDENTITY) ? null : mesh.matrixWorld),
+      uvs: floatArray(mesh.geometry.attributes.uv),
+      indices: mesh.geometry.index ? mesh.geometry.index.array : null,
+    })),
+    { width, height, eye: [0, manifest.capture_height_m, 0] },
+  );
+  let total = 0;
+  fringes.forEach((fringe, k) => {
+    if (fringe.triangles === 0) return;
+    const uvs = new THREE.BufferAttribute(fringe.uvs, 2);
+    const [narrow, wide] = fringe.positions.map((positions) => {
+      const geometry = new THREE.BufferGeometry();
+      geometry.setAttribute('position', new THREE.BufferAttribute(positions, 3));
+      geometry.setAttribute('uv', uvs);
+      return geometry;
+    });
+    const [overSurface, overHole] = fringeMaterials(layers[k].material);
+    for (const [geometry, material, order] of [
+      [narrow, overSurface, FRINGE_OVER_SURFACE_ORDER],
+      [narrow, overHole, FRINGE_OVER_HOLE_ORDER],
+      [wide, overHole, WIDE_FRINGE_OVER_HOLE_ORDER],
+    ]) {
+      const mesh = new THREE.Mesh(geometry, material);
+      mesh.name = `${layers[k].name}_fringe_${order}`;
+      mesh.userData.eyelevelFringe = true;
+      // Layer by layer within a pass: layer 0 holds the nearest surfaces.
+      mesh.renderOrder = order * 1000 + k;
+      mesh.visible = state.fringes;
+      mesh.onAfterRender = () => {
+        fringeTrianglesDrawn += fringe.triangles;
+      };
+      scene.add(mesh);
+    }
+    total += fringe.triangles;
+  });
+  return total;
+}
+
 let loadCounter = 0; // the latest loadScene call wins when scenes are switched quickly
 let shownScene = null; // the glTF scene under root
 
@@ -195,16 +333,18 @@ async function loadScene(manifestUrl) {
   } catch (error) {
     throw new Error(`scene ${glbUrl}: ${error.message || error}`);
   }
+  const fringeTriangles = addFringes(gltf, manifest);
   let triangles = 0;
   gltf.scene.traverse((object) => {
     if (!object.isMesh) return;
-    const geometry = object.geometry;
-    const count = geometry.index ? geometry.index.count : geometry.attributes.position.count;
-    triangles += count / 3;
     // The sky sits 1000 m out and the layers wrap around the eye: culling by bounding sphere
     // saves nothing here and a wrong sphere would drop a layer.
     object.frustumCulled = false;
     if (state.monoLayers) object.layers.set(LEFT_EYE_LAYER);
+    if (object.userData.eyelevelFringe) return;
+    const geometry = object.geometry;
+    const count = geometry.index ? geometry.index.count : geometry.attributes.position.count;
+    triangles += count / 3;
   });
   if (load !== loadCounter) {
     disposeScene(gltf.scene); // a later switch overtook this one
@@ -220,6 +360,7 @@ async function loadScene(manifestUrl) {
   state.manifestUrl = manifestUrl;
   state.triangles = triangles;
   stats.triangles = triangles;
+  stats.fringeTriangles = fringeTriangles;
   stats.manifestTriangles = typeof manifest.triangles === 'number' ? manifest.triangles : null;
   state.dirty = true;
   ui.sceneLoaded(manifest);
@@ -314,6 +455,7 @@ function pushTiming(list, value) {
 const pixel = new Uint8Array(4);
 function renderFrame(time) {
   const t0 = performance.now();
+  fringeTrianglesDrawn = 0;
   renderer.render(scene, camera);
   const t1 = performance.now();
   pushTiming(timing.cpu, t1 - t0);
@@ -326,7 +468,8 @@ function renderFrame(time) {
   if (timing.lastTime !== null) pushTiming(timing.interval, time - timing.lastTime);
   timing.lastTime = time;
   stats.frames += 1;
-  stats.trianglesDrawn = renderer.info.render.triangles;
+  stats.fringeTrianglesDrawn = fringeTrianglesDrawn;
+  stats.trianglesDrawn = renderer.info.render.triangles - fringeTrianglesDrawn;
   stats.frameTimeMs = median(timing.cpu);
   stats.syncFrameTimeMs = median(timing.sync);
   stats.rafIntervalMs = median(timing.interval);
@@ -527,6 +670,16 @@ function setView({ yawDeg, pitchDeg, fovDeg } = {}) {
   state.dirty = true;
 }
 
+// Shows or hides the soft layer borders (fringe.js); for comparisons (the tests, the before/after
+// screenshots), the viewer always draws them.
+function setFringes(on) {
+  state.fringes = Boolean(on);
+  root.traverse((object) => {
+    if (object.userData.eyelevelFringe) object.visible = state.fringes;
+  });
+  state.dirty = true;
+}
+
 function waitFrames(n = 1) {
   return new Promise((resolve) => {
     state.dirty = true;
@@ -581,6 +734,7 @@ const api = {
     throw new Error('setHead needs the emulated headset (?emulate=1)');
   },
   setScene,
+  setFringes,
   enterVR,
   exitVR,
   waitFrames,

@@ -7,10 +7,13 @@
 #          also 160 more generator-3 scenes (seed 26026) and 80 generator-2 scenes (seed 26027);
 #   stage A: --init models/depth_net.pt --boundary, 240 scenes, batch 4, lr 2e-4 -> 1e-5;
 #   stage C: --init stage A's best, all 480 scenes, batch 4, lr 1e-4 -> 1e-5 (the shipped weights);
+#   stage D (only with STEPS_D > 0): --init stage C, those 480 and 320 more generator-3 scenes
+#          (seed 36036), 800 in all, batch 4, lr 5e-5 -> 1e-5;
 #   stage B (only with STEPS_B > 0): --init stage A's best at 512x256, batch 2, lr 1e-4 -> 1e-5.
 # Weights are selected on the validation set only (never on ../shared/data).
 # Usage: scripts/depth-v2-train.sh DIR [EYELEVEL]
-# Environment: STEPS_A (default 1800), STEPS_C (default 4000), STEPS_B (default 0: skipped),
+# Environment: STEPS_A (default 1800), STEPS_C (default 4000), STEPS_D and STEPS_B (default 0:
+# skipped),
 # TRAIN_SCENES (240), VAL_SCENES (32).
 # Every step is skipped when its output exists, so an interrupted run resumes (a training stage
 # resumes from its checkpoint).
@@ -21,6 +24,7 @@ eyelevel=$(realpath "${2:-$repo/build/src/eyelevel/tools/eyelevel}")
 steps_a=${STEPS_A:-1800}
 steps_c=${STEPS_C:-4000}
 steps_b=${STEPS_B:-0}
+steps_d=${STEPS_D:-0}
 mkdir -p "$dir"
 cd "$dir"
 
@@ -35,14 +39,21 @@ synth train --preset train --count "${TRAIN_SCENES:-240}" --size 512x256 --shift
 synth val --family mixed --count "${VAL_SCENES:-32}" --seed 16016 --size 512x256 --shifts 0.25
 synth extra3 --family mixed --count 160 --seed 26026 --size 512x256 --shifts 0.25
 synth extra2 --generator 2 --family mixed --count 80 --seed 26027 --size 512x256 --shifts 0.25
-# Stage C's data: every scene of the three folders, linked under one folder.
-mkdir -p train_c
-for set in train extra2 extra3; do
-  for scene in "$set"/*/; do
-    scene=${scene%/}
-    ln -sfn "../$scene" "train_c/${set}_$(basename "$scene")"
+link() {  # link FOLDER SETS...: every scene of the sets, linked under one folder
+  mkdir -p "$1"
+  local set scene
+  for set in "${@:2}"; do
+    for scene in "$set"/*/; do
+      scene=${scene%/}
+      ln -sfn "../$scene" "$1/${set}_$(basename "$scene")"
+    done
   done
-done
+}
+link train_c train extra2 extra3
+if (( steps_d > 0 )); then
+  synth extra4 --family mixed --count 320 --seed 36036 --size 512x256 --shifts 0.25
+  link train_d train extra2 extra3 extra4
+fi
 
 losses=(--boundary --silog-weight 1 --gradient-weight 0.5 --boundary-weight 1 --max-tilt-deg 3
   --max-noise 0.02)
@@ -59,6 +70,9 @@ train() {  # train NAME DATA INIT HEIGHT BATCH STEPS LR SEED
 }
 train stage_a train "$repo/models/depth_net.pt" 128 4 "$steps_a" 2e-4 16
 VAL_EVERY=250 train stage_c train_c stage_a.pt 128 4 "$steps_c" 1e-4 17
+if (( steps_d > 0 )); then
+  VAL_EVERY=250 train stage_d train_d stage_c.pt 128 4 "$steps_d" 5e-5 18
+fi
 if (( steps_b > 0 )); then
   train stage_b train stage_a.pt 256 2 "$steps_b" 1e-4 16
 fi

@@ -148,19 +148,22 @@ TEST(StereoRenderTest, ThePolesShowTheMonoRenderInBothEyes) {
   EXPECT_GT(std::abs(StripeLon(out.color[0], h / 2) - StripeLon(out.color[1], h / 2)), 0.01);
 }
 
-TEST(StereoRenderTest, WithNoEyeSeparationBothEyesMatchTheMonoRender) {
-  // The 2-D image-space rasterizer against the exact per-meridian renderer, shift included.
-  const int w = 512, h = 256;
-  AnalyticRoom room;
+// One layer of the analytic room seen from 1.4 m.
+Ldi RoomLdi(const AnalyticRoom& room, int w, int h) {
   ImageF rgb;
   DepthMap depth;
   LabelMap labels;
   room.Render(Eigen::Vector3d(0.0, 1.4, 0.0), w, h, &rgb, &depth, &labels);
+  return Ldi::FromImage(rgb, ColorEncoding::kSrgb, depth, labels);
+}
+
+TEST(StereoRenderTest, WithNoEyeSeparationBothEyesMatchTheMonoRender) {
+  // The 2-D image-space rasterizer against the exact per-meridian renderer, shift included.
+  const int w = 512, h = 256;
   StereoRenderOptions options;
   options.ipd_m = 0.0;
   options.shift_m = 0.15;
-  const StereoRenderResult out =
-      RenderLdiStereo(Ldi::FromImage(rgb, ColorEncoding::kSrgb, depth, labels), options);
+  const StereoRenderResult out = RenderLdiStereo(RoomLdi(AnalyticRoom(), w, h), options);
   EXPECT_GT(Psnr(out.color[0], out.mono.color), 40.0);
   EXPECT_GT(Psnr(out.color[1], out.mono.color), 40.0);
 }
@@ -194,16 +197,11 @@ TEST(StereoRenderTest, EachEyeIsCloserToTheTracedOdsPanoramaThanTheMonoViewIs) {
   const int w = 512, h = 256;
   AnalyticRoomOptions room_options;
   room_options.samples_per_axis = 1;  // Pixel-centre colours, like the traced truth.
-  AnalyticRoom room(room_options);
-  ImageF rgb;
-  DepthMap depth;
-  LabelMap labels;
-  room.Render(Eigen::Vector3d(0.0, 1.4, 0.0), w, h, &rgb, &depth, &labels);
+  const AnalyticRoom room(room_options);
   StereoRenderOptions options;
   options.ipd_m = 0.3;
   options.shift_m = 0.1;
-  const StereoRenderResult out =
-      RenderLdiStereo(Ldi::FromImage(rgb, ColorEncoding::kSrgb, depth, labels), options);
+  const StereoRenderResult out = RenderLdiStereo(RoomLdi(room, w, h), options);
   for (const Eye eye : {Eye::kLeft, Eye::kRight}) {
     const ImageF truth_srgb =
         TraceOds(room, {0.0, 1.5, 0.0}, eye, options, w, h, room_options.ceiling_m);

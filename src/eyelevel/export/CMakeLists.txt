@@ -1,8 +1,8 @@
 eyelevel_module(export
-  SOURCES ldi_mesh.cc gltf_export.cc
+  SOURCES ldi_mesh.cc gltf_export.cc texture.cc
   DEPS eyelevel_ldi eyelevel_image nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs
        opencv_imgproc
-  TESTS ldi_mesh_test.cc gltf_export_test.cc
+  TESTS ldi_mesh_test.cc gltf_export_test.cc texture_test.cc
   TEST_DEPS eyelevel_render)
 # tinygltf (Debian libtinygltf-dev, header-only): images are encoded by OpenCV and stored in the
 # binary chunk, so its bundled stb image codecs are left out. Every file including tiny_gltf.h

@@ -10,9 +10,8 @@
 #include <limits>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
+#include "eyelevel/export/texture.h"
 #include "eyelevel/util/error.h"
 #include "eyelevel/util/fs.h"
 
@@ -25,6 +24,7 @@ namespace fs = std::filesystem;
 constexpr int kArrayBuffer = 34962;
 constexpr int kElementArrayBuffer = 34963;
 constexpr int kLinear = 9729;
+constexpr int kLinearMipmapLinear = 9987;  // Trilinear: viewers build the mipmaps on upload.
 constexpr int kRepeat = 10497;
 constexpr int kClampToEdge = 33071;
 constexpr char kUnlit[] = "KHR_materials_unlit";
@@ -54,19 +54,9 @@ int AddAccessor(tinygltf::Model& model, int view, int component, int type, size_
   return static_cast<int>(model.accessors.size()) - 1;
 }
 
-std::vector<unsigned char> EncodePng(const ImageU8& rgb) {
-  cv::Mat image(rgb.height(), rgb.width(), CV_8UC3, const_cast<uint8_t*>(rgb.pixel(0, 0)));
-  cv::Mat bgr;
-  cv::cvtColor(image, bgr, cv::COLOR_RGB2BGR);
-  std::vector<unsigned char> png;
-  if (!cv::imencode(".png", bgr, png, {cv::IMWRITE_PNG_COMPRESSION, 6})) {
-    throw Error("PNG encoding of a layer texture failed");
-  }
-  return png;
-}
-
-// Adds layer `k` as a mesh with its texture, material and node.
-void AddLayer(tinygltf::Model& model, const LayerMesh& layer, int k) {
+// Adds layer `k` as a mesh with its texture (encoded as `texture` says), material and node.
+void AddLayer(tinygltf::Model& model, const LayerMesh& layer, int k,
+              const TextureOptions& texture_options) {
   const std::string name = "layer_" + std::to_string(k);
   // Geometry.
   const int positions =
@@ -91,12 +81,12 @@ void AddLayer(tinygltf::Model& model, const LayerMesh& layer, int k) {
                                 layer.indices.size() * sizeof(uint32_t), kElementArrayBuffer),
                   TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, layer.indices.size());
 
-  // Texture (PNG in the binary chunk), unlit double-sided material.
-  const std::vector<unsigned char> png = EncodePng(layer.texture);
+  // Texture (PNG or JPEG in the binary chunk), unlit double-sided material.
+  const EncodedTexture encoded = EncodeTexture(layer.texture, texture_options);
   tinygltf::Image image;
   image.name = name;
-  image.mimeType = "image/png";
-  image.bufferView = AddBufferView(model, png.data(), png.size(), 0);
+  image.mimeType = encoded.mime_type;
+  image.bufferView = AddBufferView(model, encoded.bytes.data(), encoded.bytes.size(), 0);
   model.bufferViews.back().target = 0;
   model.images.push_back(image);
   tinygltf::Texture texture;
@@ -175,7 +165,9 @@ GltfExportReport ExportLdiGltf(const Ldi& ldi, const LdiMetadata& metadata,
   model.buffers.emplace_back();
   tinygltf::Sampler sampler;
   sampler.magFilter = kLinear;
-  sampler.minFilter = kLinear;
+  // Mipmapped minification, so distant and oblique surfaces do not shimmer in a headset; the
+  // textures need not be powers of two (export/texture.h).
+  sampler.minFilter = kLinearMipmapLinear;
   sampler.wrapS = kRepeat;
   sampler.wrapT = kClampToEdge;
   model.samplers.push_back(sampler);
@@ -187,13 +179,18 @@ GltfExportReport ExportLdiGltf(const Ldi& ldi, const LdiMetadata& metadata,
     report.triangles_per_layer.push_back(layer.num_triangles());
     report.vertices += layer.num_vertices();
     if (layer.num_triangles() == 0) continue;
-    AddLayer(model, layer, static_cast<int>(k));
+    AddLayer(model, layer, static_cast<int>(k), mesh_options.texture);
+    if (report.texture_width == 0) {
+      report.texture_width = layer.texture.width();
+      report.texture_height = layer.texture.height();
+    }
     scene.nodes.push_back(static_cast<int>(model.nodes.size()) - 1);
   }
   model.scenes.push_back(scene);
   model.defaultScene = 0;
   report.triangles = mesh.num_triangles();
   report.full_resolution_triangles = mesh.full_resolution_triangles;
+  report.lifted_floor_samples = mesh.lifted_floor_samples;
   tinygltf::Value::Object extras;
   extras["capture_height_m"] = tinygltf::Value(*height);
   extras["sky_radius_m"] = tinygltf::Value(mesh_options.sky_radius_m);
@@ -231,6 +228,10 @@ GltfExportReport ExportLdiGltf(const Ldi& ldi, const LdiMetadata& metadata,
       {"triangles_per_layer", report.triangles_per_layer},
       {"full_resolution_triangles", report.full_resolution_triangles},
       {"simplify_tolerance_deg", mesh_options.simplify_tolerance_deg},
+      {"texture_format", TextureFormatName(mesh_options.texture.format)},
+      {"texture_width", report.texture_width},
+      {"texture_height", report.texture_height},
+      {"lifted_floor_samples", report.lifted_floor_samples},
       {"source", options.source.empty() ? metadata.source : options.source},
       {"ldi_source", metadata.source},
       {"inpainter", metadata.inpainter},

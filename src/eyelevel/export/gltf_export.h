@@ -3,7 +3,8 @@
 // the capture position (so WebXR `local-floor` coordinates line up): the capture eye is at
 // (0, capture height, 0) and the panorama's centre looks along -Z. One node and mesh per LDI
 // layer ("layer_0", ...), each with its own texture, KHR_materials_unlit, double-sided; built by
-// BuildLdiMesh (export/ldi_mesh.h).
+// BuildLdiMesh (export/ldi_mesh.h). The textures are JPEG or PNG (export/texture.h), capped in
+// size and sampled with trilinear mipmapping (minFilter LINEAR_MIPMAP_LINEAR).
 #pragma once
 
 #include <filesystem>
@@ -35,7 +36,9 @@ struct GltfExportReport {
   std::filesystem::path glb, manifest;
   std::vector<int64_t> triangles_per_layer;
   int64_t triangles = 0, vertices = 0;
-  int64_t full_resolution_triangles = 0;  // Without the planar simplification.
+  int64_t full_resolution_triangles = 0;      // Without the planar simplification.
+  int64_t lifted_floor_samples = 0;           // LdiMesh::lifted_floor_samples.
+  int texture_width = 0, texture_height = 0;  // Of every layer texture (after the size cap).
   int64_t glb_bytes = 0;
   double seconds = 0.0;
 };

@@ -3,12 +3,15 @@
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <string>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "eyelevel/export/texture.h"
 #include "eyelevel/geometry/sphere.h"
 #include "eyelevel/util/error.h"
 #include "eyelevel/util/temp_dir.h"
@@ -37,7 +40,8 @@ Ldi SphereLdi() {
   return Ldi::FromImage(rgb, ColorEncoding::kSrgb, depth, labels);
 }
 
-// tinygltf's loader hook: decodes the embedded PNGs with OpenCV (stb is compiled out).
+// tinygltf's loader hook: decodes the embedded PNG / JPEG textures with OpenCV (stb is compiled
+// out); image->image keeps OpenCV's BGR order.
 bool DecodeImage(tinygltf::Image* image, const int, std::string* err, std::string*, int, int,
                  const unsigned char* bytes, int size, void*) {
   const cv::Mat encoded(1, size, CV_8UC1, const_cast<unsigned char*>(bytes));
@@ -98,10 +102,12 @@ TEST(GltfExportTest, WritesAValidBinaryWithOneTexturedUnlitMeshPerLayerAndAManif
   EXPECT_EQ(material.extensions.count("KHR_materials_unlit"), 1u);
   const tinygltf::Texture& texture =
       model.textures.at(material.pbrMetallicRoughness.baseColorTexture.index);
-  EXPECT_EQ(model.samplers.at(texture.sampler).wrapS, 10497);  // REPEAT across the seam.
-  EXPECT_EQ(model.samplers.at(texture.sampler).wrapT, 33071);  // CLAMP_TO_EDGE at the poles.
+  EXPECT_EQ(model.samplers.at(texture.sampler).wrapS, 10497);     // REPEAT across the seam.
+  EXPECT_EQ(model.samplers.at(texture.sampler).wrapT, 33071);     // CLAMP_TO_EDGE at the poles.
+  EXPECT_EQ(model.samplers.at(texture.sampler).magFilter, 9729);  // LINEAR.
+  EXPECT_EQ(model.samplers.at(texture.sampler).minFilter, 9987);  // LINEAR_MIPMAP_LINEAR.
   const tinygltf::Image& image = model.images.at(texture.source);
-  EXPECT_EQ(image.mimeType, "image/png");
+  EXPECT_EQ(image.mimeType, "image/jpeg");  // The default.
   EXPECT_EQ(image.width, 64);
   EXPECT_EQ(image.height, 32);
 
@@ -114,6 +120,9 @@ TEST(GltfExportTest, WritesAValidBinaryWithOneTexturedUnlitMeshPerLayerAndAManif
   EXPECT_EQ(manifest.at("units"), "m");
   EXPECT_EQ(manifest.at("triangles").get<int64_t>(), report.triangles);
   EXPECT_EQ(manifest.at("source"), "pano.png");
+  EXPECT_EQ(manifest.at("texture_format"), "jpeg");
+  EXPECT_EQ(manifest.at("texture_width"), 64);
+  EXPECT_EQ(manifest.at("texture_height"), 32);
   EXPECT_NE(manifest.at("generator").get<std::string>().find("eyelevel"), std::string::npos);
 }
 
@@ -133,6 +142,70 @@ TEST(GltfExportTest, ACaptureHeightIsRequiredAndAnExplicitOneWins) {
   const tinygltf::Accessor& positions =
       model.accessors.at(model.meshes[0].primitives[0].attributes.at("POSITION"));
   EXPECT_NEAR(positions.minValues[1], 1.7 - 3.0, 1e-3);
+}
+
+TEST(GltfExportTest, TexturesAreCappedInSizeAndEncodedAsAsked) {
+  TempDir dir;
+  const Ldi ldi = SphereLdi();  // 64 x 32.
+  LdiMetadata metadata;
+  metadata.capture_height_m = 1.4;
+  for (const TextureFormat format : {TextureFormat::kPng, TextureFormat::kJpeg}) {
+    for (const int cap : {16, 32, 4096}) {
+      GltfExportOptions options;
+      options.output = dir.path() / "capped.glb";
+      options.mesh.texture.max_size = cap;
+      options.mesh.texture.format = format;
+      const GltfExportReport report = ExportLdiGltf(ldi, metadata, options);
+      const std::string what = TextureFormatName(format) + " cap " + std::to_string(cap);
+      EXPECT_EQ(report.texture_width, std::min(cap, 64)) << what;
+      const tinygltf::Model model = LoadGlb(report.glb);
+      ASSERT_FALSE(model.images.empty());
+      for (const tinygltf::Image& image : model.images) {
+        EXPECT_EQ(image.mimeType, TextureMimeType(format)) << what;
+        // Decoded (by the loader hook) at the capped size, never beyond the cap.
+        EXPECT_EQ(image.width, std::min(cap, 64)) << what;
+        EXPECT_EQ(image.height, std::min(cap, 64) / 2) << what;
+        EXPECT_EQ(image.image.size(), static_cast<size_t>(image.width) * image.height * 3);
+      }
+      for (const tinygltf::Sampler& sampler : model.samplers) EXPECT_EQ(sampler.minFilter, 9987);
+    }
+  }
+  // JPEG at the default quality decodes close to the lossless PNG of the same texture (of
+  // smooth colours, as photographs mostly are).
+  Ldi smooth = ldi;
+  for (int32_t i = 0; i < static_cast<int32_t>(smooth.num_samples()); ++i) {
+    LdiSample& s = smooth.sample(i);
+    s.rgb = {s.x / 63.0f, s.y / 31.0f, 0.5f + 0.4f * std::sin(0.2f * s.x)};
+  }
+  std::vector<unsigned char> decoded[2];
+  for (const TextureFormat format : {TextureFormat::kPng, TextureFormat::kJpeg}) {
+    GltfExportOptions options;
+    options.output = dir.path() / "colours.glb";
+    options.mesh.texture.format = format;
+    decoded[static_cast<int>(format)] =
+        LoadGlb(ExportLdiGltf(smooth, metadata, options).glb).images.at(0).image;
+  }
+  ASSERT_EQ(decoded[0].size(), decoded[1].size());
+  double error = 0.0;
+  for (size_t i = 0; i < decoded[0].size(); ++i) error += std::abs(decoded[0][i] - decoded[1][i]);
+  EXPECT_LT(error / static_cast<double>(decoded[0].size()), 2.0);
+}
+
+TEST(GltfExportTest, AMissingOutputFolderIsReportedBeforeTheLdiIsRead) {
+  TempDir dir;
+  const fs::path not_an_ldi = dir.path() / "broken.ldi";  // A folder with no LDI in it.
+  fs::create_directories(not_an_ldi);
+  GltfExportOptions options;
+  options.output = dir.path() / "missing" / "scene.glb";
+  const std::string message = ErrorMessage([&] { ExportLdiFolderGltf(not_an_ldi, options); });
+  EXPECT_NE(message.find("missing"), std::string::npos) << message;
+  EXPECT_NE(message.find("does not exist"), std::string::npos) << message;
+  EXPECT_EQ(message.find("broken.ldi"), std::string::npos) << message;
+  // With the folder there, the broken LDI is what fails.
+  options.output = dir.path() / "scene.glb";
+  EXPECT_NE(ErrorMessage([&] { ExportLdiFolderGltf(not_an_ldi, options); }).find("broken.ldi"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(options.output));
 }
 
 TEST(GltfExportTest, BadOutputsAreRejectedWithoutPartialFiles) {

@@ -17,6 +17,9 @@ namespace {
 
 using Vec3 = Eigen::Vector3d;
 
+constexpr uint8_t kFloorClass = 1;         // DESIGN.md semantic class of the floor.
+constexpr double kFloorToleranceM = 1e-3;  // Heights this close below y = 0 count as on it.
+
 // Samples as mesh corners: indices into the LDI, or apex vertices of the pole caps (indices
 // >= the LDI's sample count, into `apexes`).
 struct Apex {
@@ -39,12 +42,15 @@ class MeshBuilder {
         n_(static_cast<int64_t>(ldi.num_samples())),
         eye_(0.0, options.capture_height_m, 0.0) {
     positions_.resize(static_cast<size_t>(n_));
+    radii_.resize(static_cast<size_t>(n_));
     for (int64_t i = 0; i < n_; ++i) {
       const LdiSample& s = ldi_.sample(static_cast<int32_t>(i));
       const Vec3 dir = EquirectPixelToDirection(s.x, s.y, w_, h_);
       const double r = std::isfinite(s.depth_m) ? s.depth_m : options_.sky_radius_m;
+      radii_[static_cast<size_t>(i)] = r;
       positions_[static_cast<size_t>(i)] = eye_ + r * dir;
     }
+    LiftHiddenFloor();
     triangles_.resize(static_cast<size_t>(ldi.num_layers()));
   }
 
@@ -62,6 +68,7 @@ class MeshBuilder {
     EmitPoleCaps();
     LdiMesh mesh;
     mesh.full_resolution_triangles = full_resolution_triangles_;
+    mesh.lifted_floor_samples = lifted_floor_samples_;
     mesh.layers.resize(triangles_.size());
     std::vector<int32_t> vertex_of(static_cast<size_t>(2 * n_), -1);
     for (size_t k = 0; k < triangles_.size(); ++k) {
@@ -74,6 +81,69 @@ class MeshBuilder {
   const LdiSample& S(int32_t i) const { return ldi_.sample(i); }
   int32_t Link(int32_t i, LinkDir dir) const { return S(i).link[static_cast<int>(dir)]; }
   int32_t Pixel(int x, int y) const { return static_cast<int32_t>(y * w_ + (x % w_)); }
+
+  // When the capture shows a floor (a layer-0 sample labelled floor), lifts the inpainted samples
+  // (finite depth, on a downward ray) that lie below the floor plane y = 0 onto it, or onto the
+  // height of the captured surface their hidden region continues where that is lower (a real
+  // drop: stairs down, a bank, water): the lowest layer-0 sample linked to the region (a
+  // connected set of finite inpainted samples). The LDI builder inpaints depth without planes and
+  // keeps hidden samples a disparity jump behind their foreground, which continued the wall
+  // behind furniture below the floor line and put the hidden floor behind objects standing on it
+  // up to (jump - 1) x the capture height below the floor (17 cm at 1.5 m). A lifted sample moves
+  // along its ray onto the floor behind its foreground, never in front of the captured sample of
+  // its pixel. Without a floor label (an unbounded wall, an unlabelled LDI) nothing is moved.
+  void LiftHiddenFloor() {
+    const int64_t captured = static_cast<int64_t>(w_) * h_;  // Layer 0 is [0, W H).
+    bool has_floor = false;
+    for (int32_t i = 0; i < static_cast<int32_t>(captured) && !has_floor; ++i) {
+      has_floor = S(i).label == kFloorClass && std::isfinite(S(i).depth_m);
+    }
+    if (!has_floor) return;
+    auto hidden = [&](int32_t i) { return i >= captured && std::isfinite(S(i).depth_m); };
+    std::vector<double> lowest(static_cast<size_t>(n_), 0.0);  // Lowest height allowed.
+    std::vector<uint8_t> seen(static_cast<size_t>(n_), 0);
+    std::vector<int32_t> region, stack;
+    for (int32_t start = static_cast<int32_t>(captured); start < static_cast<int32_t>(n_);
+         ++start) {
+      if (seen[static_cast<size_t>(start)] || !hidden(start)) continue;
+      // The region of `start`, and the lowest captured sample it links to.
+      region.clear();
+      stack.assign(1, start);
+      seen[static_cast<size_t>(start)] = 1;
+      double low = 0.0;
+      while (!stack.empty()) {
+        const int32_t u = stack.back();
+        stack.pop_back();
+        region.push_back(u);
+        for (int32_t v : S(u).link) {
+          if (v < 0) continue;
+          if (v < captured) {
+            if (std::isfinite(S(v).depth_m)) {
+              low = std::min(low, positions_[static_cast<size_t>(v)].y());
+            }
+          } else if (hidden(v) && !seen[static_cast<size_t>(v)]) {
+            seen[static_cast<size_t>(v)] = 1;
+            stack.push_back(v);
+          }
+        }
+      }
+      for (int32_t u : region) lowest[static_cast<size_t>(u)] = low;
+    }
+    for (int64_t i = captured; i < n_; ++i) {
+      const LdiSample& s = S(static_cast<int32_t>(i));
+      if (!std::isfinite(s.depth_m)) continue;
+      const Vec3 dir = EquirectPixelToDirection(s.x, s.y, w_, h_);
+      const double low = lowest[static_cast<size_t>(i)];
+      if (dir.y() >= 0.0 || positions_[static_cast<size_t>(i)].y() >= low) continue;
+      double r = (eye_.y() - low) / -dir.y();
+      const float front = S(Pixel(s.x, s.y)).depth_m;
+      if (std::isfinite(front)) r = std::max(r, static_cast<double>(front));
+      if (r >= radii_[static_cast<size_t>(i)]) continue;
+      radii_[static_cast<size_t>(i)] = r;
+      positions_[static_cast<size_t>(i)] = eye_ + r * dir;
+      ++lifted_floor_samples_;
+    }
+  }
 
   // The largest power-of-two block within max_block_deg, or 0 below 4 pixels. Blocks also leave
   // room for the seam rule of MakeLayer (a triangle spanning over half the width crosses it).
@@ -212,7 +282,9 @@ class MeshBuilder {
   }
 
   // Closes the poles: between two right-linked samples of the top (bottom) row, a triangle to
-  // an apex on the pole axis at their mean depth (the sky radius for sky).
+  // an apex on the pole axis at their mean depth (the sky radius for sky). A bottom apex whose
+  // samples are not below the floor is not either (the mean depth of a floor under the nadir
+  // would put it a hair below).
   void EmitPoleCaps() {
     for (int32_t a = 0; a < static_cast<int32_t>(n_); ++a) {
       const LdiSample& s = S(a);
@@ -220,10 +292,14 @@ class MeshBuilder {
       const int32_t b = Right(a);
       if (b < 0) continue;
       const bool top = s.y == 0;
-      const double ra = std::isfinite(s.depth_m) ? s.depth_m : options_.sky_radius_m;
-      const double rb = std::isfinite(S(b).depth_m) ? S(b).depth_m : options_.sky_radius_m;
+      const double ra = radii_[static_cast<size_t>(a)], rb = radii_[static_cast<size_t>(b)];
       Apex apex;
       apex.position = eye_ + Vec3(0.0, top ? 1.0 : -1.0, 0.0) * (0.5 * (ra + rb));
+      const double sample_low =
+          std::min(positions_[static_cast<size_t>(a)].y(), positions_[static_cast<size_t>(b)].y());
+      if (!top && sample_low >= -kFloorToleranceM) {
+        apex.position.y() = std::max(apex.position.y(), std::min(0.0, sample_low));
+      }
       apex.u = (s.x + 1.0) / w_;  // Midway between the two pixel centres.
       apex.v = top ? 0.0 : 1.0;
       apex.layer = std::max(s.layer, S(b).layer);
@@ -287,7 +363,8 @@ class MeshBuilder {
 
   // The layer's texture: all its own samples' colours, then those of the other layers' samples
   // its triangles use, then one ring of dilation so bilinear filtering at triangle borders does not
-  // pull in empty texels.
+  // pull in empty texels, then the rest filled by pull-push so coarser mipmap levels do not either;
+  // finally capped to options_.texture.max_size.
   ImageU8 MakeTexture(int layer, const std::vector<int64_t>& used_keys, int64_t& conflicts) const {
     ImageU8 texture(w_, h_, 3);
     std::vector<int32_t> owner(static_cast<size_t>(w_) * h_, -1);
@@ -317,6 +394,10 @@ class MeshBuilder {
     }
     // One ring of dilation (mean of the filled 8-neighbours), wrapping in x.
     ImageU8 dilated = texture;
+    ImageU8 known(w_, h_, 1);
+    for (int y = 0; y < h_; ++y) {
+      for (int x = 0; x < w_; ++x) known.at(x, y) = owner[static_cast<size_t>(y) * w_ + x] >= 0;
+    }
     for (int y = 0; y < h_; ++y) {
       for (int x = 0; x < w_; ++x) {
         if (owner[static_cast<size_t>(y) * w_ + x] >= 0) continue;
@@ -332,12 +413,14 @@ class MeshBuilder {
           }
         }
         if (count == 0) continue;
+        known.at(x, y) = 1;
         for (int ch = 0; ch < 3; ++ch) {
           dilated.at(x, y, ch) = static_cast<uint8_t>((sum[ch] + count / 2) / count);
         }
       }
     }
-    return dilated;
+    FillEmptyTexels(dilated, known);
+    return CapTextureSize(dilated, options_.texture.max_size);
   }
 
   const Ldi& ldi_;
@@ -346,9 +429,11 @@ class MeshBuilder {
   const int64_t n_;
   const Vec3 eye_;
   std::vector<Vec3> positions_;
+  std::vector<double> radii_;  // Distance of positions_ from the eye (the sky radius for sky).
   std::vector<Apex> apexes_;
   std::vector<std::vector<Triangle>> triangles_;  // Per mesh layer.
   int64_t full_resolution_triangles_ = 0;
+  int64_t lifted_floor_samples_ = 0;
 };
 
 }  // namespace
@@ -370,6 +455,7 @@ void LdiMeshOptions::Check() const {
   if (!(max_eye_offset_m >= 0.0 && max_eye_offset_m <= 10.0)) {
     throw Error("the eye offset of the simplification must be in [0, 10] m");
   }
+  texture.Check();
 }
 
 int64_t LdiMesh::num_triangles() const {

@@ -5,12 +5,16 @@
 // no triangle spans a cut depth edge: the same connectivity the renderer (render/ldi_render.h)
 // draws. Planar parts of layer 0 are merged into fans of larger blocks whose deviation from the
 // full-resolution mesh stays below an angular tolerance, with no T-junctions (every block keeps
-// all of its border vertices, so neighbours of any size share their edges exactly).
+// all of its border vertices, so neighbours of any size share their edges exactly). When the
+// capture shows a floor (labels), inpainted samples below the floor plane are lifted onto it
+// unless the captured surface their hidden region continues lies lower
+// (LdiMesh::lifted_floor_samples), so no vertex is below the floor where the capture is not.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
+#include "eyelevel/export/texture.h"
 #include "eyelevel/image/image.h"
 #include "eyelevel/ldi/ldi.h"
 
@@ -27,6 +31,9 @@ struct LdiMeshOptions {
   // at least 4; 0 = no merging). The default is 16 pixels of a 1024-wide panorama.
   double max_block_deg = 5.625;
   double max_eye_offset_m = 0.5;  // Eye displacement the tolerance holds for (radial errors).
+  // The layer textures: BuildLdiMesh caps their size (texture.max_size); the glTF export encodes
+  // them (texture.format, texture.jpeg_quality).
+  TextureOptions texture = {};
 
   // Throws Error on out-of-range values.
   void Check() const;
@@ -39,7 +46,9 @@ struct LayerMesh {
   std::vector<float> uvs;         // u, v per vertex; u = (x + 0.5) / W (+1 across the seam),
                                   // v = (y + 0.5) / H, v = 0 at the top (glTF convention).
   std::vector<uint32_t> indices;  // Three per triangle, counter-clockwise seen from the eye.
-  ImageU8 texture;                // W x H x 3 sRGB: the colours this layer's triangles use.
+  // W x H x 3 sRGB (downscaled to fit options.texture.max_size): the colours this layer's
+  // triangles use, every other texel filled from its surroundings (FillEmptyTexels).
+  ImageU8 texture;
   int64_t num_triangles() const { return static_cast<int64_t>(indices.size() / 3); }
   int64_t num_vertices() const { return static_cast<int64_t>(positions.size() / 3); }
 };
@@ -48,6 +57,8 @@ struct LdiMesh {
   std::vector<LayerMesh> layers;  // layers[k]: triangles whose highest-layer corner is layer k.
   int64_t full_resolution_triangles = 0;  // Triangle count without simplification.
   int64_t texel_conflicts = 0;  // Texels two samples of one layer mesh wanted (first kept).
+  // Inpainted samples moved up onto the floor (or the captured surface they continue).
+  int64_t lifted_floor_samples = 0;
   int64_t num_triangles() const;
 };
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -298,6 +299,191 @@ TEST(LdiMeshTest, TexturesHoldTheLayersColoursInSrgbAlsoInsideMergedBlocks) {
   }
 }
 
+// The box room of BoxRoomLdi with a cabinet standing on its floor in front of the eye
+// (x in [-0.5, 0.5] m, y in [0, 0.8] m, z in [-1.5, -0.9] m), labelled floor (1), ceiling (2),
+// wall (3) and furniture (5).
+testing::TwoPlaneView CabinetRoom(int width, int height) {
+  testing::TwoPlaneView scene{ImageF(width, height, 3), DepthMap(width, height, 1),
+                              LabelMap(width, height, 1)};
+  const Eigen::Vector3d eye(0.0, kCaptureY, 0.0);
+  const Eigen::Vector3d lo(-0.5, 0.0, -1.5), hi(0.5, 0.8, -0.9);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const Eigen::Vector3d d = EquirectPixelToDirection(x, y, width, height);
+      double t = BoxDepth(d, kCaptureY);
+      const Eigen::Vector3d room = eye + t * d;
+      uint8_t label = room.y() < 1e-6 ? 1 : room.y() > 2.6 - 1e-6 ? 2 : 3;
+      // Slab test against the cabinet.
+      double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < 3; ++k) {
+        if (std::abs(d[k]) < 1e-12) {
+          if (eye[k] < lo[k] || eye[k] > hi[k]) t0 = t1 + 1.0;
+          continue;
+        }
+        const double a = (lo[k] - eye[k]) / d[k], b = (hi[k] - eye[k]) / d[k];
+        t0 = std::max(t0, std::min(a, b));
+        t1 = std::min(t1, std::max(a, b));
+      }
+      if (t0 <= t1 && t0 < t) {
+        t = t0;
+        label = 5;
+      }
+      const Eigen::Vector3d p = eye + t * d;
+      scene.depth.at(x, y) = static_cast<float>(t);
+      scene.labels.at(x, y) = label;
+      scene.rgb.at(x, y, 0) = static_cast<float>(0.5 + 0.4 * std::sin(3.0 * p.x()));
+      scene.rgb.at(x, y, 1) =
+          static_cast<float>(label == 5 ? 0.1 : 0.5 + 0.4 * std::sin(4.0 * p.y()));
+      scene.rgb.at(x, y, 2) = static_cast<float>(0.5 + 0.4 * std::sin(5.0 * p.z()));
+    }
+  }
+  return scene;
+}
+
+// Lowest vertex height over all layers of `mesh`.
+double LowestVertex(const LdiMesh& mesh) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const LayerMesh& m : mesh.layers) {
+    for (size_t i = 1; i < m.positions.size(); i += 3)
+      lowest = std::min<double>(lowest, m.positions[i]);
+  }
+  return lowest;
+}
+
+TEST(LdiMeshTest, NoVertexLiesBelowTheFloorBehindFurnitureStandingOnIt) {
+  const int w = 256, h = 128;
+  const testing::TwoPlaneView scene = CabinetRoom(w, h);
+  const auto inpainter = MakeDiffusionInpainter({});
+  // Without the median sharpening the captured floor stays exactly on y = 0 (the median moves
+  // grazing floor samples by centimetres, and hidden samples may go as low as the captured
+  // surface they continue).
+  LdiBuildOptions build;
+  build.discontinuities.median_radius_px = 0;
+  const Ldi ldi = BuildLdi({scene.rgb, ColorEncoding::kSrgb}, scene.depth, &scene.labels, nullptr,
+                           *inpainter, build);
+  ASSERT_GE(ldi.num_layers(), 2);
+  // The LDI itself puts hidden samples below the floor (what the mesh showed before): the
+  // inpainted wall and floor behind the cabinet continue past the floor line.
+  int below = 0;
+  for (const LdiSample& s : ldi.samples()) {
+    if (s.layer == 0 || !std::isfinite(s.depth_m)) continue;
+    below += kCaptureY + s.depth_m * EquirectPixelToDirection(s.x, s.y, w, h).y() < -0.01;
+  }
+  ASSERT_GT(below, 0);
+  for (double tolerance : {0.0, 0.088}) {
+    LdiMeshOptions o = Unsimplified();
+    o.simplify_tolerance_deg = tolerance;
+    const LdiMesh mesh = BuildLdiMesh(ldi, o);
+    ASSERT_GE(mesh.layers.size(), 2u);
+    EXPECT_GT(mesh.layers[1].num_triangles(), 0);
+    EXPECT_GE(mesh.lifted_floor_samples, below);
+    EXPECT_GT(LowestVertex(mesh), -1e-4) << "tolerance " << tolerance;
+  }
+  // Without floor labels nothing says where a floor is: the samples stay where the LDI has them.
+  LabelMap no_floor = scene.labels;
+  for (uint8_t& label : no_floor.values()) label = label == 1 ? 3 : label;
+  const Ldi unlabelled = BuildLdi({scene.rgb, ColorEncoding::kSrgb}, scene.depth, &no_floor,
+                                  nullptr, *inpainter, build);
+  const LdiMesh kept = BuildLdiMesh(unlabelled, Unsimplified());
+  EXPECT_EQ(kept.lifted_floor_samples, 0);
+}
+
+// A box room LDI with its floor labelled, and a hidden two-sample strip in row y behind
+// columns x and x + 1, linked down from the captured samples of row y - 1 (its anchors) and to
+// each other: depth places it `hidden_y` metres high. When anchor_y is set, the anchors are
+// moved along their rays to that height first (a captured drop below the floor).
+Ldi RoomWithHiddenStrip(int x, int y, double hidden_y, std::optional<double> anchor_y) {
+  const int w = 64, h = 32;
+  Ldi ldi = BoxRoomLdi(w, h);
+  for (int32_t i = 0; i < w * h; ++i) {
+    LdiSample& s = ldi.sample(i);
+    if (kCaptureY + s.depth_m * EquirectPixelToDirection(s.x, s.y, w, h).y() < 1e-6) s.label = 1;
+  }
+  auto depth_at = [&](int px, int py, double height) {
+    return static_cast<float>((kCaptureY - height) / -EquirectPixelToDirection(px, py, w, h).y());
+  };
+  std::array<int32_t, 2> strip{};
+  for (int k = 0; k < 2; ++k) {
+    const int32_t anchor = (y - 1) * w + x + k;
+    if (anchor_y) ldi.sample(anchor).depth_m = depth_at(x + k, y - 1, *anchor_y);
+    LdiSample s;
+    s.x = x + k;
+    s.y = y;
+    s.layer = 1;
+    s.label = 1;
+    s.depth_m = depth_at(x + k, y, hidden_y);
+    s.rgb = {0.5f, 0.5f, 0.5f};
+    strip[k] = ldi.AddSample(s);
+    ldi.Link(anchor, kLinkDown, strip[k]);
+  }
+  ldi.Link(strip[0], kLinkRight, strip[1]);
+  ldi.Validate();
+  return ldi;
+}
+
+// Heights of layer 1's vertices in row y.
+std::vector<double> HeightsInRow(const LdiMesh& mesh, int y, int h) {
+  std::vector<double> heights;
+  const LayerMesh& m = mesh.layers.at(1);
+  for (int64_t v = 0; v < m.num_vertices(); ++v) {
+    if (std::abs(m.uvs[2 * v + 1] * h - 0.5 - y) < 1e-3) heights.push_back(m.positions[3 * v + 1]);
+  }
+  return heights;
+}
+
+TEST(LdiMeshTest, HiddenSamplesAreLiftedToTheFloorUnlessTheCaptureGoesLowerThere) {
+  const int x = 10, y = 26, h = 32;  // Row 26 of 32 looks 59 degrees down, onto the floor.
+  struct Case {
+    double hidden_y;
+    std::optional<double> anchor_y;
+    double expected_y;
+    int lifted;
+  };
+  for (const Case& c : {Case{-0.15, std::nullopt, 0.0, 2},  // Below a floor: lifted onto it.
+                        Case{0.2, std::nullopt, 0.2, 0},    // Above it: left alone.
+                        Case{-0.3, -0.5, -0.3, 0},     // The captured ground drops lower: kept.
+                        Case{-0.8, -0.5, -0.5, 2}}) {  // Below that drop: lifted to its height.
+    const LdiMesh mesh =
+        BuildLdiMesh(RoomWithHiddenStrip(x, y, c.hidden_y, c.anchor_y), Unsimplified());
+    EXPECT_EQ(mesh.lifted_floor_samples, c.lifted) << "hidden at " << c.hidden_y;
+    const std::vector<double> heights = HeightsInRow(mesh, y, h);
+    ASSERT_EQ(heights.size(), 2u) << "hidden at " << c.hidden_y;
+    for (double height : heights) EXPECT_NEAR(height, c.expected_y, 1e-5) << c.hidden_y;
+  }
+}
+
+TEST(LdiMeshTest, LayerTexturesAreFilledEverywhereAndCappedInSize) {
+  const int w = 256, h = 128;
+  const testing::TwoPlaneView capture = testing::RenderTwoPlanes(kCaptureY, w, h);
+  const auto inpainter = MakeDiffusionInpainter({});
+  const Ldi ldi = BuildLdi({capture.rgb, ColorEncoding::kSrgb}, capture.depth, &capture.labels,
+                           nullptr, *inpainter, {});
+  LdiMeshOptions o = Unsimplified();
+  const LdiMesh full = BuildLdiMesh(ldi, o);
+  ASSERT_GE(full.layers.size(), 2u);
+  // The hidden layer's texture has no black background left for mipmaps to pull in: the scene
+  // has no black, so every texel is a blend of the layer's colours.
+  const ImageU8& hidden = full.layers[1].texture;
+  ASSERT_EQ(hidden.width(), w);
+  int black = 0;
+  for (int yy = 0; yy < h; ++yy) {
+    for (int xx = 0; xx < w; ++xx) {
+      black += hidden.at(xx, yy, 0) + hidden.at(xx, yy, 1) + hidden.at(xx, yy, 2) < 30;
+    }
+  }
+  EXPECT_EQ(black, 0);
+  o.texture.max_size = 100;
+  const LdiMesh capped = BuildLdiMesh(ldi, o);
+  ASSERT_EQ(capped.layers.size(), full.layers.size());
+  for (const LayerMesh& layer : capped.layers) {
+    EXPECT_EQ(layer.texture.width(), 100);
+    EXPECT_EQ(layer.texture.height(), 50);
+  }
+  // Same geometry and texture coordinates: only the texel grid changed.
+  EXPECT_EQ(capped.layers[1].uvs, full.layers[1].uvs);
+  EXPECT_EQ(capped.layers[1].positions, full.layers[1].positions);
+}
+
 TEST(LdiMeshTest, BadOptionsAreRejected) {
   LdiMeshOptions o;
   o.capture_height_m = -1.0;
@@ -308,6 +494,9 @@ TEST(LdiMeshTest, BadOptionsAreRejected) {
   o = LdiMeshOptions{};
   o.simplify_tolerance_deg = -0.1;
   EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("--simplify-deg"), std::string::npos);
+  o = LdiMeshOptions{};
+  o.texture.max_size = 8;
+  EXPECT_NE(ErrorMessage([&] { o.Check(); }).find("--max-texture"), std::string::npos);
 }
 
 }  // namespace

@@ -118,6 +118,7 @@ void RegisterAdaptCommand(CLI::App& app) {
   cmd->add_option("--export-glb", o.export_glb,
                   "Also export the LDI as a glTF binary (+ NAME.json manifest) for the web / VR "
                   "viewer (`eyelevel serve`); needs --capture-height-m");
+  AddGltfMeshOptions(cmd, o.export_mesh);  // The mesh and textures of --export-glb.
   AddAdaptLdiOptions(cmd, o.ldi);
   cmd->add_option(
          "--max-depth-slope", o.max_depth_slope,

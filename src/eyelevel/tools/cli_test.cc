@@ -876,5 +876,71 @@ TEST_F(CliTest, EvalSubcommandHelpDocumentsEveryOption) {
   }
 }
 
+// The JSON chunk of a glTF binary (the chunk after the 12-byte header and its own 8-byte header).
+nlohmann::json GlbJson(const std::string& path) {
+  std::ifstream glb(path, std::ios::binary);
+  std::array<uint32_t, 5> header{};  // magic, version, length, JSON chunk length, chunk type.
+  glb.read(reinterpret_cast<char*>(header.data()), sizeof(header));
+  std::string text(header[3], '\0');
+  glb.read(text.data(), static_cast<std::streamsize>(text.size()));
+  return nlohmann::json::parse(text);
+}
+
+TEST_F(CliTest, ExportCapsTexturesAndChecksTheFolderFirst) {
+  const RunResult help = RunEyelevel("export --help");
+  for (const char* option : {"--max-texture", "--texture-format", "--texture-quality", "jpeg"}) {
+    EXPECT_NE(help.output.find(option), std::string::npos) << option << " in " << help.output;
+  }
+  ASSERT_EQ(RunEyelevel("ldi build " + Path("pano.png") + " --depth " + Path("depth.exr") +
+                        " --inpaint diffusion --capture-height-m 1.4 -o " + Path("scene.ldi"))
+                .exit_code,
+            0);
+  // Defaults: mipmapped JPEG textures at the LDI's size (128 x 64, under the cap).
+  const RunResult plain = RunEyelevel("export " + Path("scene.ldi") + " -o " + Path("plain.glb"));
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  const nlohmann::json model = GlbJson(Path("plain.glb"));
+  ASSERT_FALSE(model.at("images").empty());
+  for (const auto& image : model.at("images")) EXPECT_EQ(image.at("mimeType"), "image/jpeg");
+  for (const auto& sampler : model.at("samplers")) EXPECT_EQ(sampler.at("minFilter"), 9987);
+  std::ifstream plain_json(Path("plain.json"));
+  const nlohmann::json manifest = nlohmann::json::parse(plain_json);
+  EXPECT_EQ(manifest.at("texture_format"), "jpeg");
+  EXPECT_EQ(manifest.at("texture_width"), 128);
+
+  // A cap and PNG.
+  const RunResult capped = RunEyelevel("export " + Path("scene.ldi") + " -o " + Path("capped.glb") +
+                                       " --max-texture 32 --texture-format png");
+  ASSERT_EQ(capped.exit_code, 0) << capped.output;
+  for (const auto& image : GlbJson(Path("capped.glb")).at("images")) {
+    EXPECT_EQ(image.at("mimeType"), "image/png");
+  }
+  std::ifstream capped_json(Path("capped.json"));
+  const nlohmann::json capped_manifest = nlohmann::json::parse(capped_json);
+  EXPECT_EQ(capped_manifest.at("texture_width"), 32);
+  EXPECT_EQ(capped_manifest.at("texture_height"), 16);
+
+  // Bad values: one line naming the option, nothing written.
+  for (const auto& [args, option] :
+       {std::pair<std::string, std::string>{"--max-texture 8", "--max-texture"},
+        {"--texture-format ktx2", "--texture-format"},
+        {"--texture-quality 101", "--texture-quality"}}) {
+    const RunResult bad =
+        RunEyelevel("export " + Path("scene.ldi") + " -o " + Path("bad.glb") + " " + args);
+    EXPECT_NE(bad.exit_code, 0) << args;
+    EXPECT_NE(bad.output.find(option), std::string::npos) << bad.output;
+    EXPECT_FALSE(fs::exists(Path("bad.glb"))) << args;
+  }
+
+  // A missing output folder is reported before the LDI is read: the broken LDI goes unnoticed.
+  fs::create_directories(Path("broken.ldi"));
+  const RunResult missing =
+      RunEyelevel("export " + Path("broken.ldi") + " -o " + Path("missing/scene.glb"));
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_EQ(CountLines(missing.output), 1) << missing.output;
+  EXPECT_NE(missing.output.find("does not exist"), std::string::npos) << missing.output;
+  EXPECT_EQ(missing.output.find("broken.ldi"), std::string::npos) << missing.output;
+  EXPECT_FALSE(fs::exists(Path("missing")));
+}
+
 }  // namespace
 }  // namespace eyelevel

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "eyelevel/export/gltf_export.h"
+#include "eyelevel/export/texture.h"
 #include "eyelevel/tools/commands.h"
 #include "eyelevel/util/log.h"
 
@@ -20,6 +21,19 @@ void AddGltfMeshOptions(CLI::App* cmd, LdiMeshOptions& mesh) {
   cmd->add_option("--sky-radius-m", mesh.sky_radius_m,
                   "Radius of the sphere the sky (infinite depth) is placed on, in metres")
       ->capture_default_str();
+  cmd->add_option("--max-texture", mesh.texture.max_size,
+                  "Largest layer texture side in texels, 16-16384; wider LDIs get downscaled "
+                  "textures (aspect kept; the default suits Quest-class headsets)")
+      ->capture_default_str();
+  cmd->add_option_function<std::string>(
+         "--texture-format",
+         [&mesh](const std::string& text) { mesh.texture.format = ParseTextureFormat(text); },
+         "Layer texture encoding: jpeg (default; lossy, a fraction of the size) or png "
+         "(lossless)")
+      ->check(CLI::IsMember({"jpeg", "jpg", "png"}));
+  cmd->add_option("--texture-quality", mesh.texture.jpeg_quality,
+                  "JPEG quality of the layer textures, 1-100 (--texture-format jpeg)")
+      ->capture_default_str();
 }
 
 void RegisterExportCommand(CLI::App& app) {
@@ -30,7 +44,8 @@ void RegisterExportCommand(CLI::App& app) {
       "export",
       "Export an LDI (from `eyelevel ldi build` or `adapt --ldi-out`) as a glTF 2.0 binary for "
       "the web / VR viewer: +Y up, metres, origin on the floor below the camera, one textured "
-      "unlit mesh per layer; a manifest NAME.json is written beside NAME.glb.\n"
+      "unlit mesh per layer (mipmapped JPEG or PNG textures, at most --max-texture texels a "
+      "side); a manifest NAME.json is written beside NAME.glb.\n"
       "Example: eyelevel export room.ldi -o scenes/room.glb && eyelevel serve scenes");
   cmd->add_option("ldi", *ldi, "LDI folder")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("-o,--output", options->output, "Output .glb (the manifest goes beside it)")
@@ -46,10 +61,11 @@ void RegisterExportCommand(CLI::App& app) {
       per_layer += (per_layer.empty() ? "" : " + ") + std::to_string(t);
     }
     spdlog::info(
-        "exported {}: {} triangles ({}; {} before merging planar cells), {} vertices, {:.1f} MB "
-        "in {:.2f} s; manifest {}",
+        "exported {}: {} triangles ({}; {} before merging planar cells), {} vertices, {}x{} {} "
+        "textures, {} hidden samples lifted onto the floor, {:.1f} MB in {:.2f} s; manifest {}",
         r.glb.string(), r.triangles, per_layer, r.full_resolution_triangles, r.vertices,
-        r.glb_bytes / 1e6, r.seconds, r.manifest.string());
+        r.texture_width, r.texture_height, TextureFormatName(options->mesh.texture.format),
+        r.lifted_floor_samples, r.glb_bytes / 1e6, r.seconds, r.manifest.string());
   });
 }
 

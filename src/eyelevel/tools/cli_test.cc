@@ -911,7 +911,9 @@ TEST_F(CliTest, ExportCapsTexturesAndChecksTheFolderFirst) {
   const RunResult capped = RunEyelevel("export " + Path("scene.ldi") + " -o " + Path("capped.glb") +
                                        " --max-texture 32 --texture-format png");
   ASSERT_EQ(capped.exit_code, 0) << capped.output;
-  for (const auto& image : GlbJson(Path("capped.glb")).at("images")) {
+  // A named copy: a range-for over a member of a temporary would read freed memory.
+  const nlohmann::json capped_model = GlbJson(Path("capped.glb"));
+  for (const auto& image : capped_model.at("images")) {
     EXPECT_EQ(image.at("mimeType"), "image/png");
   }
   std::ifstream capped_json(Path("capped.json"));

@@ -296,12 +296,16 @@ AdaptedView PackStereoView(const StereoRenderResult& stereo, StereoLayout layout
   ScopedTimer timer("pack stereo");
   const int w = width > 0 ? width : stereo.color[0].width();
   const int h = height > 0 ? height : stereo.color[0].height();
-  const bool resize = w != stereo.color[0].width() || h != stereo.color[0].height();
+  if (w == stereo.color[0].width() && h == stereo.color[0].height()) {  // No copy per eye.
+    return {PackStereo(stereo.color[0], stereo.color[1], layout),
+            PackStereo(stereo.depth[0], stereo.depth[1], layout),
+            PackStereo(stereo.hole_mask[0], stereo.hole_mask[1], layout)};
+  }
   AdaptedView eyes[2];
   for (int e = 0; e < 2; ++e) {
-    eyes[e].color = resize ? ResizeEquirect(stereo.color[e], w, h) : stereo.color[e];
-    eyes[e].depth = resize ? ResizeDepth(stereo.depth[e], w, h) : stereo.depth[e];
-    eyes[e].hole_mask = resize ? ResizeNearest(stereo.hole_mask[e], w, h) : stereo.hole_mask[e];
+    eyes[e].color = ResizeEquirect(stereo.color[e], w, h);
+    eyes[e].depth = ResizeDepth(stereo.depth[e], w, h);
+    eyes[e].hole_mask = ResizeNearest(stereo.hole_mask[e], w, h);
   }
   return {PackStereo(eyes[0].color, eyes[1].color, layout),
           PackStereo(eyes[0].depth, eyes[1].depth, layout),

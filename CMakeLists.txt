@@ -19,9 +19,11 @@ add_library(eyelevel_warnings INTERFACE)
 target_compile_options(eyelevel_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                        -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
                        -Wformat=2 -Werror)
+# -O1 (ASan's recommended level) keeps the instrumented suite about twice as fast as -O0 with the
+# same reports; it comes after the build type's flags, so it wins over Debug's -O0.
 if(EYELEVEL_SANITIZE)
   target_compile_options(eyelevel_warnings INTERFACE -fsanitize=address,undefined
-                         -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+                         -fno-sanitize-recover=undefined -fno-omit-frame-pointer -O1)
   target_link_options(eyelevel_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 # Fuzzing (fuzz/, `make fuzz`): every library gets libFuzzer's coverage instrumentation and

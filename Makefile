@@ -66,7 +66,7 @@ test-web: build viewer
 
 # The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer, in its own build folder.
 # The longest tests (whole photoreal scenes, the reduced bench end to end, the floor fit over
-# held-out scenes) take minutes each at -O0 under ASan; `make test` runs them unsanitized, and
+# held-out scenes) take minutes each at -O1 under ASan; `make test` runs them unsanitized, and
 # the code they drive is covered under the sanitizers by the smaller tests of the same modules.
 SANITIZE_EXCLUDE ?= HomeFamiliesTest|CliTest.ReducedBenchSetSynthesizesAndEvaluates|DepthEstimatorTest.FloorFitOfUnscaledDepthFindsTheCameraHeightOnHeldOutScenes
 sanitize: setup

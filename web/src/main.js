@@ -751,7 +751,7 @@ async function start() {
     // so that the bundler leaves the import alone.
     const emulatorUrl = new URL('./emulator.js', import.meta.url).href;
     const emulator = await import(emulatorUrl);
-    const device = emulator.installEmulator();
+    const device = emulator.installEmulator({ stereo: params.stereo, ipdMm: params.ipdMm });
     api.emulator = device;
     api.setHead = (pose) => emulator.setHead(device, pose);
   }

@@ -20,6 +20,8 @@ export const DEFAULTS = Object.freeze({
   fovDeg: 75, // desktop vertical field of view
   motion: 'height',
   emulate: false,
+  stereo: false, // the emulated headset (emulate=1) shows two eyes instead of one mono view
+  ipdMm: 64, // the emulated stereo headset's interpupillary distance, mm (stereo=1 only)
   ui: true,
   stats: false, // the developer stats panel (the HUD)
   hint: true, // the first-run hint on how to look around (once per browser)
@@ -27,6 +29,7 @@ export const DEFAULTS = Object.freeze({
 
 export const EYE_CM_MIN = 100;
 export const EYE_CM_MAX = 210;
+export const IPD_MM_MAX = 100;
 
 function finiteNumber(text) {
   if (text === null || text.trim() === '') return null;
@@ -77,6 +80,8 @@ export function parseParams(search) {
   numberParam('fov', 'fovDeg', 10, 150);
   choiceParam('motion', 'motion', MOTIONS);
   flagParam('emulate', 'emulate');
+  flagParam('stereo', 'stereo');
+  numberParam('ipd_mm', 'ipdMm', 0, IPD_MM_MAX);
   flagParam('ui', 'ui');
   flagParam('stats', 'stats');
   flagParam('hint', 'hint');

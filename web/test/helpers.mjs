@@ -228,3 +228,88 @@ export function fmtG(value) {
 export function round(value, digits = 2) {
   return Number.isFinite(value) ? Number(value.toFixed(digits)) : value;
 }
+
+// The unit world direction through pixel (x, y) (integers at pixel centres, row 0 at the top) of
+// the pinhole `camera` ({yawDeg, pitchDeg, hfovDeg, width, height}; DESIGN.md: yaw positive turns
+// right, pitch positive looks up, square pixels), as PerspectiveCamera::PixelToDirection does:
+// the camera direction ((x + 0.5 - W/2) / f, -(y + 0.5 - H/2) / f, -1) turned by the pitch about
+// +X, then by -yaw about +Y.
+export function perspectiveDirection(camera, x, y) {
+  const f = (0.5 * camera.width) / Math.tan((camera.hfovDeg * Math.PI) / 360);
+  const cx = (x + 0.5 - 0.5 * camera.width) / f;
+  const cy = -(y + 0.5 - 0.5 * camera.height) / f;
+  const p = (camera.pitchDeg * Math.PI) / 180;
+  const t = (-camera.yawDeg * Math.PI) / 180;
+  const py = cy * Math.cos(p) + Math.sin(p); // pitch about +X of (cx, cy, -1)
+  const pz = cy * Math.sin(p) - Math.cos(p);
+  const wx = cx * Math.cos(t) + pz * Math.sin(t); // then the yaw about +Y
+  const wz = -cx * Math.sin(t) + pz * Math.cos(t);
+  const n = Math.hypot(wx, py, wz);
+  return [wx / n, py / n, wz / n];
+}
+
+// Longitude and latitude (radians) of a world direction (DESIGN.md: lon 0 along -Z, growing to
+// the right, toward +X; lat positive up).
+export function lonLat([dx, dy, dz]) {
+  return { lon: Math.atan2(dx, -dz), lat: Math.asin(Math.max(-1, Math.min(1, dy))) };
+}
+
+// Bilinear sample of an 8-bit RGBA equirect image at pixel-index coordinates (px, py) into
+// out[0..2]; a tap above the top row (below the bottom one) continues over the pole on the column
+// half a turn away, columns wrap (as SampleEquirectBilinear in image/resample.cc).
+function sampleEquirect(pano, px, py, out) {
+  const { width: w, height: h, data } = pano;
+  const x0 = Math.floor(px);
+  const y0 = Math.floor(py);
+  const ax = px - x0;
+  const ay = py - y0;
+  out[0] = out[1] = out[2] = 0;
+  for (const [tx0, ty0, weight] of [
+    [x0, y0, (1 - ax) * (1 - ay)],
+    [x0 + 1, y0, ax * (1 - ay)],
+    [x0, y0 + 1, (1 - ax) * ay],
+    [x0 + 1, y0 + 1, ax * ay],
+  ]) {
+    if (weight === 0) continue;
+    let tx = tx0;
+    let ty = ty0;
+    if (ty < 0) {
+      ty = -ty - 1;
+      tx += w >> 1;
+    } else if (ty >= h) {
+      ty = 2 * h - 1 - ty;
+      tx += w >> 1;
+    }
+    tx = ((tx % w) + w) % w;
+    const i = 4 * (ty * w + tx);
+    for (let c = 0; c < 3; c++) out[c] += weight * data[i + c];
+  }
+}
+
+// The pinhole view `camera` ({yawDeg, pitchDeg, hfovDeg, width, height}) of an equirect panorama
+// (8-bit RGBA, DESIGN.md: lon = ((x + 0.5)/W - 0.5) 2 pi, lat = (0.5 - (y + 0.5)/H) pi), sampled
+// bilinearly as `eyelevel ldi render --perspective` does (EquirectToPerspective). Only the
+// pixels where `include(x, y)` is true are sampled (alpha 255); the others stay 0 (alpha 0).
+export function equirectToPerspective(pano, camera, include = () => true) {
+  const out = new Uint8Array(camera.width * camera.height * 4);
+  const rgb = [0, 0, 0];
+  for (let y = 0; y < camera.height; y++) {
+    for (let x = 0; x < camera.width; x++) {
+      if (!include(x, y)) continue;
+      const { lon, lat } = lonLat(perspectiveDirection(camera, x, y));
+      const px = (lon / (2 * Math.PI) + 0.5) * pano.width - 0.5;
+      const py = (0.5 - lat / Math.PI) * pano.height - 0.5;
+      sampleEquirect(pano, px, py, rgb);
+      const i = 4 * (y * camera.width + x);
+      for (let c = 0; c < 3; c++) out[i + c] = Math.max(0, Math.min(255, Math.round(rgb[c])));
+      out[i + 3] = 255;
+    }
+  }
+  return { width: camera.width, height: camera.height, data: out };
+}
+
+// Rows [y0, y0 + h) of an RGBA image as an image of its own (one eye of a top-bottom stereo file).
+export function cropRows(image, y0, h) {
+  const row = 4 * image.width;
+  return { width: image.width, height: h, data: image.data.slice(y0 * row, (y0 + h) * row) };
+}

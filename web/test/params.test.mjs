@@ -28,7 +28,7 @@ describe('parseParams', () => {
 
   it('reads every parameter', () => {
     const { params, warnings } = parseParams(
-      '?scene=/scenes/a.json&condition=offset&offset_cm=-12.5&eye_cm=172&yaw=30&pitch=-10&fov=60&motion=full&emulate=1&ui=0&stats=1&hint=0',
+      '?scene=/scenes/a.json&condition=offset&offset_cm=-12.5&eye_cm=172&yaw=30&pitch=-10&fov=60&motion=full&emulate=1&stereo=1&ipd_mm=58&ui=0&stats=1&hint=0',
     );
     assert.deepEqual(warnings, []);
     assert.deepEqual(params, {
@@ -41,10 +41,28 @@ describe('parseParams', () => {
       fovDeg: 60,
       motion: 'full',
       emulate: true,
+      stereo: true,
+      ipdMm: 58,
       ui: false,
       stats: true,
       hint: false,
     });
+  });
+
+  it('emulated headset: mono with IPD 0 unless stereo=1, which takes ipd_mm (default 64)', () => {
+    assert.equal(DEFAULTS.stereo, false);
+    assert.equal(parseParams('?emulate=1').params.stereo, false);
+    const stereo = parseParams('?emulate=1&stereo=1').params;
+    assert.equal(stereo.stereo, true);
+    assert.equal(stereo.ipdMm, 64);
+    assert.equal(parseParams('?stereo=1&ipd_mm=0').params.ipdMm, 0);
+    const clamped = parseParams('?stereo=1&ipd_mm=250');
+    assert.equal(clamped.params.ipdMm, 100);
+    assert.match(clamped.warnings[0], /ipd_mm=250 clamped to \[0, 100\]/);
+    const bad = parseParams('?stereo=2&ipd_mm=wide');
+    assert.equal(bad.params.stereo, false);
+    assert.equal(bad.params.ipdMm, 64);
+    assert.equal(bad.warnings.length, 2);
   });
 
   it('keeps the default and warns on a bad value', () => {

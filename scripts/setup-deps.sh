@@ -30,9 +30,12 @@ packages=(
   libbenchmark-dev
   libtorch-dev        # LibTorch 1.13 (CPU): the learned inpainter (nn/)
   libexiv2-dev        # exiv2 0.27: Photo Sphere XMP (GPano pose) of panoramas (depth/)
+  libssl-dev          # OpenSSL 3 libcrypto: MD5 of the extended XMP of VR photo JPEGs (depth/vr_photo)
   libtinygltf-dev     # tinygltf 2.7: glTF 2.0 export of LDIs for the web / VR viewer (export/)
   chromium            # the real browser of the viewer's tests (headless, SwiftShader WebGL)
   libcpp-httplib-dev  # cpp-httplib 0.11: `eyelevel serve`, the viewer's local HTTP server (serve/)
+  ffmpeg              # ffmpeg 5.1: its v360 filter is the oracle of the cubemap output tests
+  libmeshoptimizer-dev  # meshoptimizer 0.18: EXT_meshopt_compression of the exported glb geometry (export/)
 )
 
 missing=()

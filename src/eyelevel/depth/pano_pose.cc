@@ -33,6 +33,9 @@ void InitialiseExiv2() {
     Exiv2::LogMsg::setLevel(Exiv2::LogMsg::mute);
     Exiv2::XmpParser::initialize();
     Exiv2::XmpProperties::registerNs(kEyeLevelXmpNamespace, "eyelevel");
+    Exiv2::XmpProperties::registerNs(kGImageXmpNamespace, "GImage");
+    // Extended XMP's xmpNote (XMP Specification Part 3): known to the XMP toolkit, not to exiv2.
+    Exiv2::XmpProperties::registerNs("http://ns.adobe.com/xmp/note/", "xmpNote");
   });
 }
 
@@ -128,6 +131,7 @@ std::optional<EyeLevelRecord> ReadEyeLevelRecord(const std::filesystem::path& pa
     if (!record.shift_m) return std::nullopt;
     record.method = XmpText(xmp, "Xmp.eyelevel.Method").value_or("");
     record.stereo_layout = XmpText(xmp, "Xmp.eyelevel.StereoLayout").value_or("");
+    record.cubemap_layout = XmpText(xmp, "Xmp.eyelevel.CubemapLayout").value_or("");
     if (const auto ipd_mm = number("Xmp.eyelevel.InterpupillaryDistanceMillimeters")) {
       record.ipd_m = *ipd_mm / 1000.0;
     }
@@ -184,7 +188,9 @@ void WritePanoMetadata(const std::filesystem::path& path, const PanoOutputMetada
       image->setIccProfile(profile, true);
     }
     Exiv2::XmpData xmp = image->xmpData();
-    if (meta.stereo_layout.empty()) {
+    const bool equirect_file =
+        meta.stereo_layout.empty() || meta.stereo_layout == kVrPhotoStereoLayout;
+    if (equirect_file && meta.cubemap_layout.empty()) {
       xmp["Xmp.GPano.ProjectionType"] = "equirectangular";
       xmp["Xmp.GPano.UsePanoramaViewer"] = "True";
       xmp["Xmp.GPano.FullPanoWidthPixels"] = std::to_string(meta.width);
@@ -202,9 +208,14 @@ void WritePanoMetadata(const std::filesystem::path& path, const PanoOutputMetada
         if (meta.pose->roll_deg)
           xmp["Xmp.GPano.PoseRollDegrees"] = NumberText(*meta.pose->roll_deg);
       }
-    } else {
+    }
+    if (!meta.stereo_layout.empty()) {
       xmp["Xmp.eyelevel.StereoLayout"] = meta.stereo_layout;
       xmp["Xmp.eyelevel.InterpupillaryDistanceMillimeters"] = NumberText(1000.0 * meta.ipd_m);
+    }
+    if (!meta.cubemap_layout.empty()) {
+      xmp["Xmp.eyelevel.CubemapLayout"] = meta.cubemap_layout;
+      if (!meta.cube_face.empty()) xmp["Xmp.eyelevel.CubeFace"] = meta.cube_face;
     }
     if (meta.capture_height_m) {
       xmp["Xmp.eyelevel.CaptureHeightMeters"] = NumberText(*meta.capture_height_m);
@@ -212,11 +223,29 @@ void WritePanoMetadata(const std::filesystem::path& path, const PanoOutputMetada
     if (meta.eye_height_m) xmp["Xmp.eyelevel.EyeHeightMeters"] = NumberText(*meta.eye_height_m);
     xmp["Xmp.eyelevel.EyeShiftMeters"] = NumberText(meta.shift_m);
     if (!meta.method.empty()) xmp["Xmp.eyelevel.Method"] = meta.method;
+    for (const auto& [key, value] : meta.extra_xmp) xmp[key] = value;
     image->setXmpData(xmp);
     image->writeMetadata();
   } catch (const std::exception& e) {
     throw Error(path.string() + ": cannot write the panorama metadata: " + e.what());
   }
+}
+
+std::map<std::string, std::string> DecodeXmpPacket(const std::string& packet,
+                                                   const std::string& what) {
+  InitialiseExiv2();
+  const std::lock_guard<std::mutex> lock(Exiv2Mutex());
+  Exiv2::XmpData xmp;
+  int status = 0;
+  try {
+    status = Exiv2::XmpParser::decode(xmp, packet);
+  } catch (const std::exception& e) {
+    throw Error(what + " is not valid XMP: " + OneLine(e.what()));
+  }
+  if (status != 0) throw Error(what + " is not valid XMP (exiv2 cannot parse it)");
+  std::map<std::string, std::string> properties;
+  for (const Exiv2::Xmpdatum& datum : xmp) properties[datum.key()] = datum.toString();
+  return properties;
 }
 
 }  // namespace eyelevel

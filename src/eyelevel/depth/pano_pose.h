@@ -5,8 +5,11 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -40,6 +43,15 @@ std::optional<PanoPose> ReadPanoPose(const std::filesystem::path& path);
 // The XMP namespace of EyeLevel's own properties (prefix "eyelevel").
 inline constexpr const char* kEyeLevelXmpNamespace = "https://eyelevel.invalid/ns/xmp/1.0/";
 
+// The Google image namespace (prefix "GImage") of VR photos (depth/vr_photo.h), registered with
+// exiv2 here, with xmpNote (http://ns.adobe.com/xmp/note/), so that "Xmp.GImage.*" and
+// "Xmp.xmpNote.*" keys work in PanoOutputMetadata::extra_xmp and DecodeXmpPacket.
+inline constexpr const char* kGImageXmpNamespace = "http://ns.google.com/photos/1.0/image/";
+
+// PanoOutputMetadata::stereo_layout of a Google VR photo (depth/vr_photo.h): the file is the left
+// eye's equirect, with GPano, and carries the right eye in its extended XMP.
+inline constexpr const char* kVrPhotoStereoLayout = "vr-photo";
+
 // What EyeLevel records in an equirect panorama it writes (WritePanoMetadata).
 struct PanoOutputMetadata {
   int width = 0;   // The output's size: GPano full panorama = cropped area, at offset 0, 0.
@@ -54,9 +66,17 @@ struct PanoOutputMetadata {
   // Packed omnidirectional stereo, eyelevel:StereoLayout ("top-bottom" or "side-by-side", left
   // eye first; empty = mono) with eyelevel:InterpupillaryDistanceMillimeters. Such a file gets no
   // GPano: GPano describes one equirect image, so a Photo Sphere viewer would wrap both eyes
-  // around one sphere; stereo players go by the layout instead.
+  // around one sphere; stereo players go by the layout instead. The exception is
+  // kVrPhotoStereoLayout ("vr-photo"): the file is then the left eye alone and gets GPano.
   std::string stereo_layout;
   double ipd_m = 0.0;
+  // A cubemap, eyelevel:CubemapLayout ("c3x2" or "faces"; empty = equirect) and, for one face
+  // of six files, eyelevel:CubeFace (r l u d f b). No GPano either: it describes equirects only.
+  std::string cubemap_layout;
+  std::string cube_face;
+  // Further XMP text properties, as exiv2 keys and values ({"Xmp.GImage.Mime", "image/jpeg"}),
+  // written last; their namespaces must be known to exiv2 (xmpNote, GImage and the usual ones).
+  std::vector<std::pair<std::string, std::string>> extra_xmp;
   // Input whose EXIF and ICC profile are carried over (empty: none). EXIF pixel dimensions are
   // set to the output's and the EXIF thumbnail is dropped (it shows the input).
   std::filesystem::path source;
@@ -68,6 +88,7 @@ struct EyeLevelRecord {
   std::string method;             // eyelevel:Method ("" when absent).
   std::string stereo_layout;      // eyelevel:StereoLayout ("" = mono).
   std::optional<double> ipd_m;    // eyelevel:InterpupillaryDistanceMillimeters / 1000.
+  std::string cubemap_layout;     // eyelevel:CubemapLayout ("" = equirect).
 };
 
 // Reads the EyeLevelRecord of `path`; nullopt when it has no eyelevel:EyeShiftMeters, or it is
@@ -76,12 +97,18 @@ struct EyeLevelRecord {
 std::optional<EyeLevelRecord> ReadEyeLevelRecord(const std::filesystem::path& path);
 
 // Writes Photo Sphere XMP (GPano:ProjectionType equirectangular, UsePanoramaViewer, the full and
-// cropped sizes, the pose when known; none for packed stereo; and the eyelevel: properties above)
-// into the JPEG, PNG, WebP or TIFF `path`, in place, and carries the EXIF and ICC profile of
-// `meta.source` over. Metadata that a source holds but exiv2 cannot read is left out (logged at
-// debug level), never an error. Throws Error when `path` is not one of those formats or cannot
-// be rewritten.
-// Thread-safe.
+// cropped sizes, the pose when known; none for packed stereo, VR photos excepted, or a cubemap; the
+// eyelevel: properties above; then meta.extra_xmp) into the JPEG, PNG, WebP or TIFF `path`, in
+// place, and carries the EXIF and ICC profile of `meta.source` over. Metadata that a source holds
+// but exiv2 cannot read is left out (logged at debug level), never an error. Throws Error when
+// `path` is not one of those formats or cannot be rewritten. Thread-safe.
 void WritePanoMetadata(const std::filesystem::path& path, const PanoOutputMetadata& meta);
+
+// The properties of one serialized XMP packet (an x:xmpmeta or rdf:RDF element, with or without
+// the xpacket wrapper, as a JPEG APP1 segment holds it), as exiv2 keys
+// ("Xmp.xmpNote.HasExtendedXMP") and their text. Throws Error, starting with `what` (the file
+// and which packet), when exiv2 cannot parse it. Thread-safe.
+std::map<std::string, std::string> DecodeXmpPacket(const std::string& packet,
+                                                   const std::string& what);
 
 }  // namespace eyelevel

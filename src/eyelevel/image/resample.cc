@@ -85,24 +85,56 @@ float SampleEquirectDepth(const DepthMap& depth, double x, double y, double max_
   return nearest;
 }
 
-ImageF EquirectToCubemap(const ImageF& equirect, int face_size) {
+namespace {
+
+// Fills a cubemap (c3x2 when `face` is nullopt, else one face) of `face_size` pixels per face
+// with `channels` values per pixel: sample(x, y, out) writes the value at equirect pixel (x, y)
+// of a `width` x `height` panorama.
+template <typename T, typename Sample>
+Image<T> ToCubemap(int width, int height, int channels, int face_size, std::optional<CubeFace> face,
+                   const Sample& sample) {
   EL_CHECK_GT(face_size, 0);
-  const int w = equirect.width(), h = equirect.height();
-  ImageF cube(3 * face_size, 2 * face_size, equirect.channels());
+  Image<T> cube(face ? face_size : 3 * face_size, face ? face_size : 2 * face_size, channels);
   ParallelFor(
       0, cube.height(),
       [&](int64_t row) {
         const int y = static_cast<int>(row);
         for (int x = 0; x < cube.width(); ++x) {
-          const CubeFace face = static_cast<CubeFace>((y / face_size) * 3 + x / face_size);
+          const CubeFace f =
+              face ? *face : static_cast<CubeFace>((y / face_size) * 3 + x / face_size);
           const Eigen::Vector3d d =
-              CubeFacePixelToDirection(face, x % face_size, y % face_size, face_size);
-          const PixelCoord p = DirectionToEquirectPixel(d, w, h);
-          SampleEquirectBilinear(equirect, p.x, p.y, cube.pixel(x, y));
+              CubeFacePixelToDirection(f, x % face_size, y % face_size, face_size);
+          const PixelCoord p = DirectionToEquirectPixel(d, width, height);
+          sample(p.x, p.y, cube.pixel(x, y));
         }
       },
       kRowGrain);
   return cube;
+}
+
+}  // namespace
+
+ImageF EquirectToCubemap(const ImageF& equirect, int face_size, std::optional<CubeFace> face) {
+  return ToCubemap<float>(
+      equirect.width(), equirect.height(), equirect.channels(), face_size, face,
+      [&](double x, double y, float* out) { SampleEquirectBilinear(equirect, x, y, out); });
+}
+
+DepthMap EquirectDepthToCubemap(const DepthMap& depth, int face_size, std::optional<CubeFace> face,
+                                double max_relative_jump) {
+  EL_CHECK_EQ(depth.channels(), 1);
+  return ToCubemap<float>(depth.width(), depth.height(), 1, face_size, face,
+                          [&](double x, double y, float* out) {
+                            *out = SampleEquirectDepth(depth, x, y, max_relative_jump);
+                          });
+}
+
+ImageU8 EquirectLabelsToCubemap(const ImageU8& labels, int face_size,
+                                std::optional<CubeFace> face) {
+  EL_CHECK_EQ(labels.channels(), 1);
+  return ToCubemap<uint8_t>(
+      labels.width(), labels.height(), 1, face_size, face,
+      [&](double x, double y, uint8_t* out) { *out = SampleEquirectNearest(labels, x, y); });
 }
 
 ImageF CubemapToEquirect(const ImageF& cubemap, int width, int height) {

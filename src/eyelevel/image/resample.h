@@ -2,6 +2,8 @@
 // neighbourhoods at the poles (a step over the pole continues on the opposite meridian).
 #pragma once
 
+#include <optional>
+
 #include "eyelevel/geometry/cubemap.h"
 #include "eyelevel/geometry/perspective.h"
 #include "eyelevel/image/image.h"
@@ -22,8 +24,18 @@ uint8_t SampleEquirectNearest(const ImageU8& image, double x, double y);  // One
 // `max_relative_jump`, else the nearest tap. Same wrap rules.
 float SampleEquirectDepth(const DepthMap& depth, double x, double y, double max_relative_jump);
 
-// Equirect -> cubemap in c3x2 layout (3N x 2N) with faces of `face_size` pixels.
-ImageF EquirectToCubemap(const ImageF& equirect, int face_size);
+// Equirect -> cubemap with faces of `face_size` pixels: the c3x2 layout (3N x 2N) when `face`
+// is nullopt, else that one N x N face. Colour is bilinear (as ffmpeg's v360 with interp=linear).
+ImageF EquirectToCubemap(const ImageF& equirect, int face_size,
+                         std::optional<CubeFace> face = std::nullopt);
+
+// The same for a depth map, with SampleEquirectDepth's sampling (no depth invented across a
+// discontinuity), and for a one-channel label or mask image (nearest pixel).
+DepthMap EquirectDepthToCubemap(const DepthMap& depth, int face_size,
+                                std::optional<CubeFace> face = std::nullopt,
+                                double max_relative_jump = 0.05);
+ImageU8 EquirectLabelsToCubemap(const ImageU8& labels, int face_size,
+                                std::optional<CubeFace> face = std::nullopt);
 
 // Cubemap (c3x2, 3N x 2N) -> equirect of width x height; bilinear within faces, with samples
 // near face borders taken from the neighbouring face through the shared direction.

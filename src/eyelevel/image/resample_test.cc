@@ -98,6 +98,62 @@ TEST(ResampleTest, CubemapFacesSeeTheRightDirections) {
   }
 }
 
+TEST(ResampleTest, OneFaceIsItsSquareOfTheC3x2Layout) {
+  const ImageF pano = SmoothPanorama(128, 64);
+  const int n = 24;
+  const ImageF cube = EquirectToCubemap(pano, n);
+  for (CubeFace face : kCubeFaces) {
+    const ImageF one = EquirectToCubemap(pano, n, face);
+    ASSERT_EQ(one.width(), n);
+    ASSERT_EQ(one.height(), n);
+    for (int y = 0; y < n; ++y) {
+      for (int x = 0; x < n; ++x) {
+        for (int c = 0; c < 3; ++c) {
+          ASSERT_EQ(one.at(x, y, c), cube.at(C3x2Column(face) * n + x, C3x2Row(face) * n + y, c))
+              << CubeFaceName(face) << " " << x << "," << y;
+        }
+      }
+    }
+  }
+}
+
+TEST(ResampleTest, CubemapDepthAndLabelsInventNoValues) {
+  // A near box (1 m) against a far wall (5 m) and a sky pixel: every cube depth is one of them,
+  // and labels keep their values; smooth depth still interpolates.
+  DepthMap depth(64, 32, 1, 5.0f);
+  ImageU8 labels(64, 32, 1, 3);
+  for (int y = 10; y < 20; ++y) {
+    for (int x = 20; x < 30; ++x) {
+      depth.at(x, y) = 1.0f;
+      labels.at(x, y) = 7;
+    }
+  }
+  depth.at(40, 16) = std::numeric_limits<float>::infinity();
+  const DepthMap cube = EquirectDepthToCubemap(depth, 40);
+  ASSERT_EQ(cube.width(), 120);
+  ASSERT_EQ(cube.height(), 80);
+  int near = 0;
+  for (float d : cube.values()) {
+    EXPECT_TRUE(d == 1.0f || d == 5.0f || std::isinf(d)) << d;
+    near += d == 1.0f;
+  }
+  EXPECT_GT(near, 0);
+  const ImageU8 cube_labels = EquirectLabelsToCubemap(labels, 40, CubeFace::kLeft);
+  ASSERT_EQ(cube_labels.width(), 40);
+  for (uint8_t v : cube_labels.values()) EXPECT_TRUE(v == 3 || v == 7) << int(v);
+  DepthMap ramp(64, 32, 1);
+  for (int y = 0; y < 32; ++y) {
+    for (int x = 0; x < 64; ++x) ramp.at(x, y) = 2.0f + 0.001f * y;
+  }
+  const DepthMap front = EquirectDepthToCubemap(ramp, 16, CubeFace::kFront);
+  // The front face's centre column runs down the meridian, so its depths follow the ramp.
+  float previous = 0.0f;
+  for (int y = 0; y < 16; ++y) {
+    EXPECT_GT(front.at(8, y), previous);
+    previous = front.at(8, y);
+  }
+}
+
 TEST(ResampleTest, PerspectiveViewSamplesTheSphere) {
   const ImageF pano = SmoothPanorama(512, 256);
   for (const auto& [yaw, pitch] : {std::pair{0.0, 0.0}, std::pair{90.0, 30.0},

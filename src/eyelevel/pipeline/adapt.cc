@@ -8,6 +8,7 @@
 #include "eyelevel/depth/estimator.h"
 #include "eyelevel/depth/level.h"
 #include "eyelevel/depth/pano_pose.h"
+#include "eyelevel/depth/vr_photo.h"
 #include "eyelevel/export/gltf_export.h"
 #include "eyelevel/geometry/sphere.h"
 #include "eyelevel/image/decode.h"
@@ -70,6 +71,40 @@ AdaptMethod ParseAdaptMethod(const std::string& name) {
   throw Error("unknown method '" + name + "' (available: ldi, parallax)");
 }
 
+CubemapLayout ParseCubemapLayout(const std::string& name) {
+  if (name == "c3x2") return CubemapLayout::kC3x2;
+  if (name == "faces") return CubemapLayout::kFaces;
+  throw Error("unknown cubemap layout '" + name + "' (available: c3x2, faces)");
+}
+
+const char* CubemapLayoutName(CubemapLayout layout) {
+  return layout == CubemapLayout::kC3x2 ? "c3x2" : "faces";
+}
+
+std::vector<fs::path> PanoramaFiles(const fs::path& path, std::optional<CubemapLayout> cubemap) {
+  if (!cubemap || *cubemap == CubemapLayout::kC3x2) return {path};
+  std::vector<fs::path> files;
+  for (const CubeFace face : kCubeFaces) {
+    files.push_back(path.parent_path() /
+                    (path.stem().string() + "_" + CubeFaceName(face) + path.extension().string()));
+  }
+  return files;
+}
+
+void CheckCubemapOutputs(const std::optional<CubemapLayout>& cubemap, int face_size, int width,
+                         const std::optional<StereoLayout>& stereo) {
+  if (!cubemap) {
+    if (face_size != 0) throw Error("--face-size needs --cubemap");
+    return;
+  }
+  if (face_size < 0 || face_size > 16384) throw Error("--face-size must be in 1..16384 pixels");
+  if (width != 0) {
+    throw Error("--size sets an equirect panorama's size; with --cubemap, use --face-size");
+  }
+  if (stereo)
+    throw Error("--cubemap and --stereo cannot be combined (a stereo pair is two equirects)");
+}
+
 void AdaptOptions::Check() const {
   if (input.empty()) throw Error("no input panorama given");
   if (output.empty()) throw Error("no output path given (-o)");
@@ -120,8 +155,9 @@ void AdaptOptions::Check() const {
   }
   if (stereo) {
     if (method != AdaptMethod::kLdi) throw Error("--stereo needs --method ldi");
-    CheckStereoOutputs(ipd_m, perspectives);
+    CheckStereoOutputs(*stereo, ipd_m, perspectives, LowerExtension(output));
   }
+  CheckCubemapOutputs(cubemap, face_size, width, stereo);
   if (!export_glb.empty()) {
     if (!capture_height_m) {
       throw Error("--export-glb needs --capture-height-m (it places the scene's floor at y = 0)");
@@ -312,8 +348,14 @@ AdaptedView PackStereoView(const StereoRenderResult& stereo, StereoLayout layout
           PackStereo(eyes[0].hole_mask, eyes[1].hole_mask, layout)};
 }
 
-void CheckStereoOutputs(double ipd_m, const std::vector<PerspectiveCamera>& perspectives) {
+void CheckStereoOutputs(StereoLayout layout, double ipd_m,
+                        const std::vector<PerspectiveCamera>& perspectives,
+                        const std::string& output_extension) {
   if (!(ipd_m >= 0.001 && ipd_m <= 0.5)) throw Error("--ipd-mm must be in 1..500");
+  if (layout == StereoLayout::kVrPhoto && output_extension != ".jpg" &&
+      output_extension != ".jpeg") {
+    throw Error("--stereo vr-photo writes a JPEG (.jpg): the format embeds the right eye's JPEG");
+  }
   if (!perspectives.empty()) {
     throw Error(
         "--perspective renders one eye's view; it cannot be combined with --stereo (render the "
@@ -321,34 +363,108 @@ void CheckStereoOutputs(double ipd_m, const std::vector<PerspectiveCamera>& pers
   }
 }
 
-void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const ViewOutputs& outputs,
-                      std::vector<fs::path>* written) {
-  ScopedTimer timer("write outputs");
-  const int w = outputs.width > 0 ? outputs.width : view.color.width();
-  const int h = outputs.height > 0 ? outputs.height : view.color.height();
-  const bool resize = w != view.color.width() || h != view.color.height();
-  const ImageF color = resize ? ResizeEquirect(view.color, w, h) : view.color;
-  const std::string ext = LowerExtension(outputs.output);
-  if (outputs.metadata && ext != ".exr") {
+namespace {
+
+// Writes one panorama-like image (an equirect, a c3x2 cubemap or a face) to `path` with
+// outputs.metadata (its size filled in) when the format takes it, atomically.
+void WritePanoramaFile(const fs::path& path, const ImageF& color, ColorEncoding encoding,
+                       const ViewOutputs& outputs, const PanoOutputMetadata* meta) {
+  if (meta && LowerExtension(path) != ".exr") {
     // The metadata goes into the temporary file, so the output still appears whole or not at all.
-    PanoOutputMetadata meta = *outputs.metadata;
-    meta.width = w;
-    meta.height = h;
-    WriteAtomically(outputs.output, [&](const fs::path& temp) {
+    PanoOutputMetadata sized = *meta;
+    sized.width = color.width();
+    sized.height = color.height();
+    WriteAtomically(path, [&](const fs::path& temp) {
       WriteColor(temp, {color, encoding}, outputs.sixteen_bit, outputs.jpeg_quality);
-      WritePanoMetadata(temp, meta);
+      WritePanoMetadata(temp, sized);
     });
   } else {
-    WriteColor(outputs.output, {color, encoding}, outputs.sixteen_bit, outputs.jpeg_quality);
+    WriteColor(path, {color, encoding}, outputs.sixteen_bit, outputs.jpeg_quality);
   }
+}
+
+// WriteAdaptedView's cubemap outputs: the panorama, hole mask and depth each as one c3x2 image
+// or six faces, resampled from the equirect view.
+void WriteCubemapView(const AdaptedView& view, ColorEncoding encoding, const ViewOutputs& outputs,
+                      std::vector<fs::path>* written) {
+  ScopedTimer timer("write cubemap");
+  const CubemapLayout layout = *outputs.cubemap;
+  const int n = outputs.face_size > 0 ? outputs.face_size : std::max(1, view.color.height() / 2);
+  std::vector<std::optional<CubeFace>> faces = {std::nullopt};
+  if (layout == CubemapLayout::kFaces) faces.assign(kCubeFaces.begin(), kCubeFaces.end());
+  const std::vector<fs::path> files = PanoramaFiles(outputs.output, layout);
+  std::vector<fs::path> masks, depths;
+  if (!outputs.hole_mask_out.empty()) masks = PanoramaFiles(outputs.hole_mask_out, layout);
+  if (!outputs.depth_out.empty()) depths = PanoramaFiles(outputs.depth_out, layout);
+  std::optional<PanoOutputMetadata> meta = outputs.metadata;
+  if (meta) meta->cubemap_layout = CubemapLayoutName(layout);
+  for (size_t i = 0; i < faces.size(); ++i) {
+    if (meta && faces[i]) meta->cube_face = std::string(1, CubeFaceName(*faces[i]));
+    WritePanoramaFile(files[i], EquirectToCubemap(view.color, n, faces[i]), encoding, outputs,
+                      meta ? &*meta : nullptr);
+    written->push_back(files[i]);
+  }
+  for (size_t i = 0; i < masks.size(); ++i) {
+    WriteMask(masks[i], EquirectLabelsToCubemap(view.hole_mask, n, faces[i]));
+    written->push_back(masks[i]);
+  }
+  for (size_t i = 0; i < depths.size(); ++i) {
+    WriteDepth(depths[i], EquirectDepthToCubemap(view.depth, n, faces[i]));
+    written->push_back(depths[i]);
+  }
+}
+
+// WriteAdaptedView's VR photo: `view` holds both eyes packed top-bottom (PackStereoView); the
+// JPEG gets the left eye with the right one embedded, the hole mask and depth stay packed.
+void WriteVrPhotoView(const AdaptedView& view, ColorEncoding encoding, const ViewOutputs& outputs,
+                      std::vector<fs::path>* written) {
+  ScopedTimer timer("write VR photo");
+  const int w = view.color.width(), h = view.color.height() / 2;
+  const ImageF srgb = ConvertEncoding(ColorImage{view.color, encoding}, ColorEncoding::kSrgb).rgb;
+  ImageF eyes[2] = {ImageF(w, h, 3), ImageF(w, h, 3)};
+  for (int e = 0; e < 2; ++e) {
+    std::copy_n(srgb.pixel(0, e * h), static_cast<size_t>(w) * h * 3, eyes[e].data());
+  }
+  PanoOutputMetadata meta = outputs.metadata.value_or(PanoOutputMetadata{});
+  meta.ipd_m = outputs.ipd_m;
+  WriteVrPhotoJpeg(outputs.output, eyes[0], eyes[1], outputs.jpeg_quality, meta);
   written->push_back(outputs.output);
   if (!outputs.hole_mask_out.empty()) {
-    WriteMask(outputs.hole_mask_out, resize ? ResizeNearest(view.hole_mask, w, h) : view.hole_mask);
+    WriteMask(outputs.hole_mask_out, view.hole_mask);
     written->push_back(outputs.hole_mask_out);
   }
   if (!outputs.depth_out.empty()) {
-    WriteDepth(outputs.depth_out, resize ? ResizeDepth(view.depth, w, h) : view.depth);
+    WriteDepth(outputs.depth_out, view.depth);
     written->push_back(outputs.depth_out);
+  }
+}
+
+}  // namespace
+
+void WriteAdaptedView(const AdaptedView& view, ColorEncoding encoding, const ViewOutputs& outputs,
+                      std::vector<fs::path>* written) {
+  if (outputs.cubemap) {
+    EL_CHECK_EQ(outputs.width, 0);
+    WriteCubemapView(view, encoding, outputs, written);
+  } else if (outputs.stereo == StereoLayout::kVrPhoto) {
+    WriteVrPhotoView(view, encoding, outputs, written);
+  } else {
+    ScopedTimer timer("write outputs");
+    const int w = outputs.width > 0 ? outputs.width : view.color.width();
+    const int h = outputs.height > 0 ? outputs.height : view.color.height();
+    const bool resize = w != view.color.width() || h != view.color.height();
+    WritePanoramaFile(outputs.output, resize ? ResizeEquirect(view.color, w, h) : view.color,
+                      encoding, outputs, outputs.metadata ? &*outputs.metadata : nullptr);
+    written->push_back(outputs.output);
+    if (!outputs.hole_mask_out.empty()) {
+      WriteMask(outputs.hole_mask_out,
+                resize ? ResizeNearest(view.hole_mask, w, h) : view.hole_mask);
+      written->push_back(outputs.hole_mask_out);
+    }
+    if (!outputs.depth_out.empty()) {
+      WriteDepth(outputs.depth_out, resize ? ResizeDepth(view.depth, w, h) : view.depth);
+      written->push_back(outputs.depth_out);
+    }
   }
   for (const PerspectiveCamera& camera : outputs.perspectives) {
     const fs::path path = PerspectiveOutputPath(outputs.output, camera);
@@ -456,11 +572,13 @@ AdaptReport RunAdapt(const AdaptOptions& options, AdaptModels* models,
   if (!options.depth.empty()) CheckInputFile(options.depth, "depth map");
   if (!options.labels.empty()) CheckInputFile(options.labels, "label map");
   if (!options.boundary.empty()) CheckInputFile(options.boundary, "boundary map");
-  std::vector<fs::path> outputs = {options.output};
+  std::vector<fs::path> outputs = PanoramaFiles(options.output, options.cubemap);
   if (!options.labels_out.empty()) outputs.push_back(options.labels_out);
   if (!options.estimated_depth_out.empty()) outputs.push_back(options.estimated_depth_out);
-  if (!options.hole_mask_out.empty()) outputs.push_back(options.hole_mask_out);
-  if (!options.depth_out.empty()) outputs.push_back(options.depth_out);
+  for (const fs::path* extra : {&options.hole_mask_out, &options.depth_out}) {
+    if (extra->empty()) continue;
+    for (const fs::path& file : PanoramaFiles(*extra, options.cubemap)) outputs.push_back(file);
+  }
   if (!options.inspect_out.empty()) outputs.push_back(options.inspect_out);
   if (!options.export_glb.empty()) {
     outputs.push_back(options.export_glb);
@@ -662,7 +780,9 @@ AdaptReport RunAdapt(const AdaptOptions& options, AdaptModels* models,
                            std::nullopt,
                            std::nullopt,
                            kDefaultIpdM,
-                           false};
+                           false,
+                           options.cubemap,
+                           options.face_size};
   {
     // More than 8 bits per channel in (16-bit PNG/TIFF, EXR, HDR): 16 out where the format has it.
     const std::string ext = LowerExtension(options.output);

@@ -32,6 +32,20 @@ enum class AdaptMethod {
 // Parses "ldi" or "parallax" (throws Error on other names, listing the valid ones).
 AdaptMethod ParseAdaptMethod(const std::string& name);
 
+// How a cubemap output is stored (geometry/cubemap.h: faces r l u d f b, each seen from inside):
+// one image in ffmpeg's c3x2 layout (row 0: r l u, row 1: d f b; `v360=e:c3x2` makes the same),
+// or six square files "<stem>_<face><ext>".
+enum class CubemapLayout { kC3x2, kFaces };
+
+// Parses "c3x2" or "faces" (throws Error on other names, listing the valid ones).
+CubemapLayout ParseCubemapLayout(const std::string& name);
+const char* CubemapLayoutName(CubemapLayout layout);
+
+// The files a panorama output `path` becomes: `path` itself, or with kFaces its six faces
+// "<stem>_r<ext>" ... "<stem>_b<ext>" in the order r l u d f b.
+std::vector<std::filesystem::path> PanoramaFiles(const std::filesystem::path& path,
+                                                 std::optional<CubemapLayout> cubemap);
+
 struct AdaptOptions {
   std::filesystem::path input;  // Equirect panorama (2:1), any supported format.
   // Adapted panorama (.png, .jpg, .webp, .tif, .exr); PNG and TIFF are 16-bit when the input
@@ -77,6 +91,11 @@ struct AdaptOptions {
   // depth. Stereo stays in the levelled frame (its eyes must lie on a horizontal circle).
   std::optional<StereoLayout> stereo;
   double ipd_m = kDefaultIpdM;  // Eye separation of the stereo output.
+  // A cubemap instead of an equirect panorama (output, hole mask and depth alike), with faces
+  // of face_size pixels (0 = a quarter of the panorama's width, its resolution at the equator).
+  // Perspective views still sample the equirect render.
+  std::optional<CubemapLayout> cubemap;
+  int face_size = 0;
   // Optional: a PNG contact sheet of what the run saw and made (InspectionSheet's tiles), with
   // each tile inspect_tile_width wide (and half that high).
   std::filesystem::path inspect_out;
@@ -179,6 +198,9 @@ struct ViewOutputs {
   double ipd_m = kDefaultIpdM;
   // PNG and TIFF panoramas (and views) at 16 bits per channel: the input had more than 8.
   bool sixteen_bit = false;
+  // A cubemap instead of the equirect (see AdaptOptions::cubemap); width x height must be 0.
+  std::optional<CubemapLayout> cubemap;
+  int face_size = 0;
 };
 // Both eyes of a stereo render, each resized to width x height when non-zero (0 x 0 = the LDI
 // size), packed in `layout`: colour, depth and hole mask alike.
@@ -186,8 +208,15 @@ AdaptedView PackStereoView(const StereoRenderResult& stereo, StereoLayout layout
                            int height);
 
 // Throws Error unless `ipd_m` is a usable eye separation (1 to 500 mm) and the outputs suit a
-// stereo panorama (no perspective views).
-void CheckStereoOutputs(double ipd_m, const std::vector<PerspectiveCamera>& perspectives);
+// stereo panorama in `layout` (no perspective views; a VR photo is a JPEG, `output`'s extension).
+void CheckStereoOutputs(StereoLayout layout, double ipd_m,
+                        const std::vector<PerspectiveCamera>& perspectives,
+                        const std::string& output_extension);
+
+// Throws Error unless a cubemap output can be made as asked: a face size in 0..16384 (0 = the
+// default), no --size (which sizes an equirect), and mono (a stereo pair is two equirects).
+void CheckCubemapOutputs(const std::optional<CubemapLayout>& cubemap, int face_size, int width,
+                         const std::optional<StereoLayout>& stereo);
 
 // Writes `view` (colour in `encoding`) to the outputs, atomically; appends the paths written.
 // A packed stereo view (outputs.stereo) is written as it is: PackStereoView did the resizing.

@@ -86,16 +86,19 @@ class BatchDisplay {
 bool AlreadyDone(const fs::path& input, const fs::path& output, const AdaptOptions& options,
                  const std::string& method) {
   std::error_code ec;
-  if (!fs::is_regular_file(output, ec)) return false;
-  const auto out_time = fs::last_write_time(output, ec);
-  if (ec) return false;
-  const auto in_time = fs::last_write_time(input, ec);
-  if (ec || out_time < in_time) return false;
+  const std::vector<fs::path> files = PanoramaFiles(output, options.cubemap);
+  for (const fs::path& file : files) {
+    if (!fs::is_regular_file(file, ec)) return false;
+  }
+  if (!OutputsNewerThan(input, files)) return false;
   const std::string ext = LowerExtension(output);
   if (ext == ".exr") return true;  // No metadata to compare: newer is all we know.
-  const std::optional<EyeLevelRecord> record = ReadEyeLevelRecord(output);
+  // The last file is written last: when it is complete, so are the others.
+  const std::optional<EyeLevelRecord> record = ReadEyeLevelRecord(files.back());
   if (!record || std::abs(*record->shift_m - options.shift_m) > 1e-9) return false;
   if (record->method != method) return false;
+  const std::string cubemap = options.cubemap ? CubemapLayoutName(*options.cubemap) : "";
+  if (record->cubemap_layout != cubemap) return false;
   const std::string layout = options.stereo ? StereoLayoutName(*options.stereo) : "";
   if (record->stereo_layout != layout) return false;
   if (options.stereo && (!record->ipd_m || std::abs(*record->ipd_m - options.ipd_m) > 1e-9)) {
@@ -221,29 +224,10 @@ void BatchOptions::Check() const {
   }
 }
 
-BatchReport RunAdaptBatch(const AdaptOptions& adapt, const BatchOptions& batch) {
+BatchReport RunBatch(const std::vector<fs::path>& files, const BatchOptions& batch,
+                     const std::string& name_template, const BatchNameFields& fields,
+                     const BatchJob& job) {
   const auto t0 = std::chrono::steady_clock::now();
-  batch.Check();
-  if (!adapt.depth.empty() || !adapt.labels.empty() || !adapt.boundary.empty() ||
-      !adapt.labels_out.empty() || !adapt.estimated_depth_out.empty() ||
-      !adapt.hole_mask_out.empty() || !adapt.depth_out.empty() || !adapt.ldi_out.empty() ||
-      !adapt.export_glb.empty() || !adapt.inspect_out.empty()) {
-    throw Error(
-        "a batch estimates depth and writes panoramas (and --perspective views) only: "
-        "--depth, --labels, --boundary and the per-file outputs (--labels-out, "
-        "--estimated-depth-out, --hole-mask-out, --depth-out, --ldi-out, --export-glb, "
-        "--inspect-out) take one panorama");
-  }
-  const std::vector<fs::path> files = ExpandBatchInputs(batch.inputs, batch.recursive);
-  BatchNameFields fields;
-  fields.shift_m = adapt.shift_m;
-  if (adapt.capture_height_m) fields.eye_height_m = *adapt.capture_height_m + adapt.shift_m;
-  const std::string name_template =
-      batch.name_template.empty() ? DefaultBatchNameTemplate(fields) : batch.name_template;
-  const std::string method = adapt.method == AdaptMethod::kParallax
-                                 ? "parallax"
-                                 : "ldi (" + std::string(InpainterKindName(adapt.inpainter)) + ")";
-
   BatchReport report;
   report.items.resize(files.size());
   std::map<fs::path, size_t> claimed;  // Output -> the item that writes it.
@@ -264,7 +248,6 @@ BatchReport RunAdaptBatch(const AdaptOptions& adapt, const BatchOptions& batch) 
     }
   }
 
-  AdaptModels models;
   BatchDisplay display(static_cast<int>(files.size()));
   for (size_t i = 0; i < report.items.size(); ++i) {
     BatchItem& item = report.items[i];
@@ -274,24 +257,19 @@ BatchReport RunAdaptBatch(const AdaptOptions& adapt, const BatchOptions& batch) 
       spdlog::error("{} {}", tag, NamingTheInput(item));
       continue;
     }
-    if (!batch.force && AlreadyDone(item.input, item.output, adapt, method)) {
+    if (!batch.force && job.already_done && job.already_done(item)) {
       item.status = BatchItem::Status::kSkipped;
       display.Clear();
       spdlog::info("{} {}: already done ({}; --force redoes it)", tag, item.input.string(),
                    item.output.string());
       continue;
     }
-    AdaptOptions options = adapt;
-    options.input = item.input;
-    options.output = item.output;
     const auto item_start = std::chrono::steady_clock::now();
     display.Begin(static_cast<int>(i), item.input);
     try {
-      const AdaptReport r = RunAdapt(
-          options, &models,
-          [&](std::string_view stage, double fraction) { display.Stage(stage, fraction); });
+      job.run(item,
+              [&](std::string_view stage, double fraction) { display.Stage(stage, fraction); });
       item.status = BatchItem::Status::kDone;
-      item.hole_fraction = r.hole_fraction;
     } catch (const std::bad_alloc&) {
       item.status = BatchItem::Status::kFailed;
       item.error = item.input.string() + ": out of memory";
@@ -303,11 +281,14 @@ BatchReport RunAdaptBatch(const AdaptOptions& adapt, const BatchOptions& batch) 
     }
     item.seconds = SecondsSince(item_start);
     display.Clear();
-    if (item.status == BatchItem::Status::kDone) {
-      spdlog::info("{} {} -> {} ({:.2f} s, {:.2f}% disoccluded)", tag, item.input.string(),
-                   item.output.string(), item.seconds, 100.0 * item.hole_fraction);
-    } else {
+    if (item.status != BatchItem::Status::kDone) {
       spdlog::error("{} {}", tag, NamingTheInput(item));
+    } else if (item.hole_fraction) {
+      spdlog::info("{} {} -> {} ({:.2f} s, {:.2f}% disoccluded)", tag, item.input.string(),
+                   item.output.string(), item.seconds, 100.0 * *item.hole_fraction);
+    } else {
+      spdlog::info("{} {} -> {} ({:.2f} s)", tag, item.input.string(), item.output.string(),
+                   item.seconds);
     }
   }
   display.Clear();
@@ -320,6 +301,122 @@ BatchReport RunAdaptBatch(const AdaptOptions& adapt, const BatchOptions& batch) 
   return report;
 }
 
+bool OutputsNewerThan(const fs::path& input, const std::vector<fs::path>& outputs) {
+  std::error_code ec;
+  const auto in_time = fs::last_write_time(input, ec);
+  if (ec) return false;
+  for (const fs::path& output : outputs) {
+    const auto out_time = fs::last_write_time(output, ec);
+    if (ec || out_time < in_time) return false;
+  }
+  return true;
+}
+
+fs::path BatchInputPath(const fs::path& input, const std::string& path_template,
+                        const std::string& option) {
+  std::string path;
+  bool has_stem = false;
+  for (size_t i = 0; i < path_template.size(); ++i) {
+    if (path_template[i] != '{') {
+      path += path_template[i];
+      continue;
+    }
+    const size_t close = path_template.find('}', i);
+    if (close == std::string::npos || path_template.compare(i, close - i + 1, "{stem}") != 0) {
+      throw Error(option + " '" + path_template + "': a batch takes {stem} only in it");
+    }
+    path += input.stem().string();
+    has_stem = true;
+    i = close;
+  }
+  if (!has_stem) {
+    throw Error(option + " '" + path_template +
+                "' names one file for every panorama of the batch; give a path with {stem}, "
+                "e.g. depths/{stem}_depth.exr");
+  }
+  return path;
+}
+
+std::vector<fs::path> ExpandLdiInputs(const std::vector<fs::path>& inputs, bool recursive) {
+  std::vector<fs::path> folders;
+  std::error_code ec;
+  auto is_ldi = [&](const fs::path& folder) {
+    return fs::is_regular_file(folder / "manifest.json", ec);
+  };
+  for (const fs::path& input : inputs) {
+    if (!fs::exists(input, ec)) throw Error(input.string() + ": input does not exist");
+    if (!fs::is_directory(input, ec)) {
+      throw Error(input.string() + ": not an LDI folder (a batch of exports takes LDI folders)");
+    }
+    if (is_ldi(input)) {
+      folders.push_back(input);
+      continue;
+    }
+    std::vector<fs::path> found;
+    // Takes an LDI folder, and says whether to look inside a folder that is not one.
+    auto take = [&](const fs::directory_entry& entry) {
+      const std::string name = entry.path().filename().string();
+      if (name.empty() || name[0] == '.' || !entry.is_directory(ec)) return false;
+      if (is_ldi(entry.path())) {
+        found.push_back(entry.path());
+        return false;
+      }
+      return true;
+    };
+    try {
+      if (recursive) {
+        for (auto it = fs::recursive_directory_iterator(input);
+             it != fs::recursive_directory_iterator(); ++it) {
+          if (!take(*it) && it->is_directory(ec)) it.disable_recursion_pending();
+        }
+      } else {
+        for (const auto& entry : fs::directory_iterator(input)) take(entry);
+      }
+    } catch (const fs::filesystem_error& e) {
+      throw Error(input.string() + ": cannot list the folder: " + e.code().message());
+    }
+    std::sort(found.begin(), found.end());
+    folders.insert(folders.end(), found.begin(), found.end());
+  }
+  if (folders.empty()) throw Error("no LDI folder (with a manifest.json) found in the inputs");
+  return folders;
+}
+
+BatchReport RunAdaptBatch(const AdaptOptions& adapt, const BatchOptions& batch) {
+  batch.Check();
+  if (!adapt.depth.empty() || !adapt.labels.empty() || !adapt.boundary.empty() ||
+      !adapt.labels_out.empty() || !adapt.estimated_depth_out.empty() ||
+      !adapt.hole_mask_out.empty() || !adapt.depth_out.empty() || !adapt.ldi_out.empty() ||
+      !adapt.export_glb.empty() || !adapt.inspect_out.empty()) {
+    throw Error(
+        "a batch estimates depth and writes panoramas (and --perspective views) only: "
+        "--depth, --labels, --boundary and the per-file outputs (--labels-out, "
+        "--estimated-depth-out, --hole-mask-out, --depth-out, --ldi-out, --export-glb, "
+        "--inspect-out) take one panorama");
+  }
+  const std::vector<fs::path> files = ExpandBatchInputs(batch.inputs, batch.recursive);
+  BatchNameFields fields;
+  fields.shift_m = adapt.shift_m;
+  if (adapt.capture_height_m) fields.eye_height_m = *adapt.capture_height_m + adapt.shift_m;
+  const std::string name_template =
+      batch.name_template.empty() ? DefaultBatchNameTemplate(fields) : batch.name_template;
+  const std::string method = adapt.method == AdaptMethod::kParallax
+                                 ? "parallax"
+                                 : "ldi (" + std::string(InpainterKindName(adapt.inpainter)) + ")";
+  AdaptModels models;
+  BatchJob job;
+  job.already_done = [&](const BatchItem& item) {
+    return AlreadyDone(item.input, item.output, adapt, method);
+  };
+  job.run = [&](BatchItem& item, const AdaptStageCallback& on_stage) {
+    AdaptOptions options = adapt;
+    options.input = item.input;
+    options.output = item.output;
+    item.hole_fraction = RunAdapt(options, &models, on_stage).hole_fraction;
+  };
+  return RunBatch(files, batch, name_template, fields, job);
+}
+
 nlohmann::json BatchReportJson(const BatchReport& report) {
   nlohmann::json items = nlohmann::json::array();
   for (const BatchItem& item : report.items) {
@@ -328,7 +425,9 @@ nlohmann::json BatchReportJson(const BatchReport& report) {
                         {"status", StatusName(item.status)},
                         {"seconds", item.seconds}};
     if (!item.error.empty()) j["error"] = item.error;
-    if (item.status == BatchItem::Status::kDone) j["hole_fraction"] = item.hole_fraction;
+    if (item.status == BatchItem::Status::kDone && item.hole_fraction) {
+      j["hole_fraction"] = *item.hole_fraction;
+    }
     items.push_back(std::move(j));
   }
   return {{"done", report.done},

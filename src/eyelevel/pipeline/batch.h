@@ -6,6 +6,8 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,7 +64,7 @@ struct BatchItem {
   Status status = Status::kFailed;
   std::string error;  // Why it failed (the one-line message).
   double seconds = 0.0;
-  double hole_fraction = 0.0;
+  std::optional<double> hole_fraction;  // adapt: the share of output pixels disoccluded.
 };
 
 struct BatchReport {
@@ -73,6 +75,42 @@ struct BatchReport {
   double seconds = 0.0;
 };
 
+// What a batch does to each file (RunBatch): `run` makes item.output from item.input, reporting
+// its stages to `on_stage`, and throws on failure (it may fill item.hole_fraction);
+// `already_done` says whether item.output already holds a finished result of item.input (then
+// the item is skipped unless BatchOptions::force).
+struct BatchJob {
+  std::function<void(BatchItem& item, const AdaptStageCallback& on_stage)> run;
+  std::function<bool(const BatchItem& item)> already_done;
+};
+
+// Runs `job` on each of `files` in order, with each output named in batch.output_dir by
+// `name_template` (BatchOutputName with `fields`). Two inputs that would write the same output
+// fail; a failing item is logged and recorded, and the batch goes on; each finished item gets a
+// line, and a terminal a progress bar per file and overall with an ETA.
+BatchReport RunBatch(const std::vector<std::filesystem::path>& files, const BatchOptions& batch,
+                     const std::string& name_template, const BatchNameFields& fields,
+                     const BatchJob& job);
+
+// Whether every one of `outputs` exists and was modified no earlier than `input` (a folder
+// counts by its own time).
+bool OutputsNewerThan(const std::filesystem::path& input,
+                      const std::vector<std::filesystem::path>& outputs);
+
+// A per-file input of a batch given as a path template, e.g. `--depth 'depths/{stem}.exr'`:
+// {stem} is replaced by the panorama's name without extension. Throws Error naming `option`
+// when the template has no {stem} (every panorama would read the same file) or another
+// placeholder.
+std::filesystem::path BatchInputPath(const std::filesystem::path& input,
+                                     const std::string& path_template, const std::string& option);
+
+// The LDI folders of `inputs` (an `export` batch): a folder that holds an LDI (its manifest) as
+// given, and the LDI folders inside any other folder, sorted, in deeper subfolders too when
+// `recursive`. Throws Error for an input that does not exist or is not a folder, and when no
+// LDI is found.
+std::vector<std::filesystem::path> ExpandLdiInputs(const std::vector<std::filesystem::path>& inputs,
+                                                   bool recursive);
+
 // Runs `adapt` (its per-file input and output replaced) on every input of `batch`. Per-file
 // side outputs (depth, labels, boundary, LDI, glb, masks, inspection sheets) are refused: a batch
 // estimates depth and writes the panorama (and its perspective views). An output is skipped as
@@ -81,7 +119,7 @@ struct BatchReport {
 BatchReport RunAdaptBatch(const AdaptOptions& adapt, const BatchOptions& batch);
 
 // The report as JSON: {"done", "skipped", "failed", "seconds", "items": [{"input", "output",
-// "status": "done"|"skipped"|"failed", "error", "seconds", "hole_fraction"}]}.
+// "status": "done"|"skipped"|"failed", "error", "seconds", "hole_fraction" (adapt)}]}.
 nlohmann::json BatchReportJson(const BatchReport& report);
 
 }  // namespace eyelevel

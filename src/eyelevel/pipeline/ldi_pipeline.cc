@@ -38,7 +38,7 @@ void LdiBuildRunOptions::Check() const {
   build.Check();
 }
 
-LdiBuildReport RunLdiBuild(const LdiBuildRunOptions& options) {
+LdiBuildReport RunLdiBuild(const LdiBuildRunOptions& options, const Inpainter* given) {
   const auto t0 = std::chrono::steady_clock::now();
   options.Check();
   CheckInputFile(options.input, "input panorama");
@@ -59,9 +59,13 @@ LdiBuildReport RunLdiBuild(const LdiBuildRunOptions& options) {
   inputs.boundary =
       LoadBoundaryMap(options.boundary, inputs.color.rgb.width(), inputs.color.rgb.height());
   const ImageF* boundary = inputs.boundary.empty() ? nullptr : &inputs.boundary;
-  InpainterOptions inpainter_options;
-  inpainter_options.models_dir = options.models_dir;
-  const std::unique_ptr<Inpainter> inpainter = MakeInpainter(options.inpainter, inpainter_options);
+  std::unique_ptr<Inpainter> loaded;
+  if (!given) {
+    InpainterOptions inpainter_options;
+    inpainter_options.models_dir = options.models_dir;
+    loaded = MakeInpainter(options.inpainter, inpainter_options);
+  }
+  const Inpainter* inpainter = given ? given : loaded.get();
   LdiBuildReport report;
   const Ldi ldi = [&] {
     ScopedTimer timer("build LDI (" + std::string(inpainter->name()) + ")");
@@ -154,7 +158,11 @@ void LdiRenderRunOptions::Check() const {
     if (views.width != 0) throw Error("--size must be WxH and 2:1");
   }
   for (const PerspectiveCamera& camera : views.perspectives) camera.Check();
-  if (views.stereo) CheckStereoOutputs(views.ipd_m, views.perspectives);
+  if (views.stereo) {
+    CheckStereoOutputs(*views.stereo, views.ipd_m, views.perspectives,
+                       sweep ? "." + sweep_format : LowerExtension(views.output));
+  }
+  CheckCubemapOutputs(views.cubemap, views.face_size, views.width, views.stereo);
 }
 
 LdiRenderReport RunLdiRender(const LdiRenderRunOptions& options) {
@@ -222,9 +230,11 @@ LdiRenderReport RunLdiRender(const LdiRenderRunOptions& options) {
   Progress progress("ldi render", static_cast<int64_t>(jobs.size()));
   LdiRenderResult result;  // Every height renders into the same buffers.
   for (const auto& [shift, v] : jobs) {
-    CheckOutputPath(v.output, {options.ldi});
-    if (!v.hole_mask_out.empty()) CheckOutputPath(v.hole_mask_out, {options.ldi});
-    if (!v.depth_out.empty()) CheckOutputPath(v.depth_out, {options.ldi});
+    for (const fs::path* out : {&v.output, &v.hole_mask_out, &v.depth_out}) {
+      if (out->empty()) continue;
+      for (const fs::path& file : PanoramaFiles(*out, v.cubemap))
+        CheckOutputPath(file, {options.ldi});
+    }
     if (v.stereo) {
       StereoRenderOptions render;
       render.shift_m = shift;

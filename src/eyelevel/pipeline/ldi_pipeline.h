@@ -43,7 +43,9 @@ struct LdiBuildReport {
   double seconds = 0.0;
 };
 
-LdiBuildReport RunLdiBuild(const LdiBuildRunOptions& options);
+// Builds and saves the LDI of options.input. `inpainter` (may be null) is used instead of
+// loading options.inpainter's networks again (a batch loads them once).
+LdiBuildReport RunLdiBuild(const LdiBuildRunOptions& options, const Inpainter* inpainter = nullptr);
 
 // An inclusive range of eye heights "FIRST:LAST:STEP" in metres.
 struct EyeHeightSweep {

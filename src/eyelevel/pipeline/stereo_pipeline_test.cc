@@ -8,6 +8,7 @@
 
 #include <exiv2/exiv2.hpp>
 
+#include "eyelevel/depth/vr_photo.h"
 #include "eyelevel/image/io.h"
 #include "eyelevel/ldi/ldi_io.h"
 #include "eyelevel/metrics/image_metrics.h"
@@ -88,6 +89,37 @@ TEST(StereoPipelineTest, AdaptWritesTheLeftEyeOnTopAndTheRightBelow) {
   EXPECT_EQ(XmpValue(options.output, "Xmp.eyelevel.InterpupillaryDistanceMillimeters"), "200");
   EXPECT_EQ(XmpValue(options.output, "Xmp.eyelevel.EyeHeightMeters"), "1.6");
   EXPECT_EQ(XmpValue(options.output, "Xmp.GPano.ProjectionType"), "(absent)");
+}
+
+TEST(StereoPipelineTest, VrPhotoHoldsBothEyesInOneJpeg) {
+  const TempDir temp("eyelevel_stereo_vr_");
+  AdaptOptions options = RoomAdapt(temp.path());
+  options.output = temp.path() / "vr.jpg";
+  options.depth_out = temp.path() / "vr_depth.exr";
+  options.ldi_out = temp.path() / "room.ldi";
+  options.stereo = StereoLayout::kVrPhoto;
+  options.ipd_m = 0.2;
+  RunAdapt(options);
+  const VrPhoto photo = ReadVrPhotoJpeg(options.output);
+  ASSERT_EQ(photo.left.width(), kW);
+  ASSERT_EQ(photo.left.height(), kH);
+  StereoRenderOptions render;
+  render.shift_m = 0.2;
+  render.ipd_m = 0.2;
+  const StereoRenderResult eyes = RenderLdiStereo(LoadLdi(options.ldi_out), render);
+  // Each eye, through JPEG at quality 95, is its render; the other eye is clearly farther.
+  EXPECT_GT(Psnr(photo.left, eyes.color[0]), 35.0);
+  EXPECT_GT(Psnr(photo.right, eyes.color[1]), 35.0);
+  EXPECT_LT(Psnr(photo.left, eyes.color[1]), Psnr(photo.left, eyes.color[0]) - 5.0);
+  EXPECT_LT(Psnr(photo.right, eyes.color[0]), Psnr(photo.right, eyes.color[1]) - 5.0);
+  // The left eye is a Photo Sphere of its own; the depth is packed top-bottom.
+  EXPECT_EQ(XmpValue(options.output, "Xmp.GPano.ProjectionType"), "equirectangular");
+  EXPECT_EQ(XmpValue(options.output, "Xmp.eyelevel.StereoLayout"), "vr-photo");
+  EXPECT_EQ(XmpValue(options.output, "Xmp.eyelevel.InterpupillaryDistanceMillimeters"), "200");
+  EXPECT_EQ(ReadDepth(options.depth_out).height(), 2 * kH);
+  // Only a JPEG can be one.
+  options.output = temp.path() / "vr.png";
+  EXPECT_THROW(options.Check(), Error);
 }
 
 TEST(StereoPipelineTest, SideBySideSizesApplyPerEye) {

@@ -331,18 +331,27 @@ StereoRenderResult RenderLdiStereo(const Ldi& ldi, const StereoRenderOptions& op
 StereoLayout ParseStereoLayout(const std::string& name) {
   if (name == "top-bottom") return StereoLayout::kTopBottom;
   if (name == "side-by-side") return StereoLayout::kSideBySide;
-  throw Error("unknown stereo layout '" + name + "' (valid: top-bottom, side-by-side)");
+  if (name == "vr-photo") return StereoLayout::kVrPhoto;
+  throw Error("unknown stereo layout '" + name + "' (valid: top-bottom, side-by-side, vr-photo)");
 }
 
 const char* StereoLayoutName(StereoLayout layout) {
-  return layout == StereoLayout::kTopBottom ? "top-bottom" : "side-by-side";
+  switch (layout) {
+    case StereoLayout::kTopBottom:
+      return "top-bottom";
+    case StereoLayout::kSideBySide:
+      return "side-by-side";
+    case StereoLayout::kVrPhoto:
+      return "vr-photo";
+  }
+  return "?";
 }
 
 template <typename T>
 Image<T> PackStereo(const Image<T>& left, const Image<T>& right, StereoLayout layout) {
   EL_CHECK(left.SameShape(right));
   const int w = left.width(), h = left.height(), c = left.channels();
-  const bool tb = layout == StereoLayout::kTopBottom;
+  const bool tb = layout != StereoLayout::kSideBySide;
   Image<T> packed(tb ? w : 2 * w, tb ? 2 * h : h, c);
   for (int y = 0; y < h; ++y) {
     std::copy_n(left.pixel(0, y), static_cast<size_t>(w) * c, packed.pixel(0, y));

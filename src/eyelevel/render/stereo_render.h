@@ -77,14 +77,17 @@ struct StereoRenderResult {
 StereoRenderResult RenderLdiStereo(const Ldi& ldi, const StereoRenderOptions& options);
 
 // How the two eyes share one file: top-bottom (left eye on top, W x 2H) or side-by-side (left
-// eye on the left, 2W x H), the layouts of YouTube, Meta Quest and most 360 players.
-enum class StereoLayout { kTopBottom, kSideBySide };
+// eye on the left, 2W x H), the layouts of YouTube, Meta Quest and most 360 players; or a Google
+// VR photo JPEG (depth/vr_photo.h: the left eye's equirect with the right eye in its XMP), whose
+// images are packed top-bottom until the file is written.
+enum class StereoLayout { kTopBottom, kSideBySide, kVrPhoto };
 
-// Parses "top-bottom" or "side-by-side" (throws Error listing the valid names otherwise).
+// Parses "top-bottom", "side-by-side" or "vr-photo" (throws Error listing the valid names
+// otherwise).
 StereoLayout ParseStereoLayout(const std::string& name);
 const char* StereoLayoutName(StereoLayout layout);
 
-// Packs two images of equal size into one in `layout`.
+// Packs two images of equal size into one in `layout` (kVrPhoto: top-bottom).
 template <typename T>
 Image<T> PackStereo(const Image<T>& left, const Image<T>& right, StereoLayout layout);
 

@@ -227,6 +227,8 @@ TEST(StereoRenderTest, PackedLayoutsPutTheLeftEyeFirst) {
   EXPECT_EQ(sbs.at(4, 0), 2);
   EXPECT_EQ(ParseStereoLayout("top-bottom"), StereoLayout::kTopBottom);
   EXPECT_EQ(ParseStereoLayout("side-by-side"), StereoLayout::kSideBySide);
+  EXPECT_EQ(ParseStereoLayout("vr-photo"), StereoLayout::kVrPhoto);
+  EXPECT_STREQ(StereoLayoutName(StereoLayout::kVrPhoto), "vr-photo");
   EXPECT_THROW(ParseStereoLayout("anaglyph"), Error);
 }
 

@@ -1,11 +1,8 @@
-#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "eyelevel/pipeline/adapt.h"
 #include "eyelevel/pipeline/batch.h"
@@ -19,8 +16,7 @@ namespace {
 struct AdaptArgs {
   AdaptOptions options;
   std::vector<std::filesystem::path> inputs;
-  BatchOptions batch;
-  bool json = false;
+  BatchArgs batch;
   std::optional<double> shift_m, capture_height_m, eye_height_m;
   std::string depth_units = "mm";
   std::optional<double> depth_scale;
@@ -29,6 +25,7 @@ struct AdaptArgs {
   std::vector<std::string> perspectives;
   std::string size;
   StereoArgs stereo;
+  CubemapArgs cubemap;
 };
 
 }  // namespace
@@ -55,21 +52,14 @@ void RegisterAdaptCommand(CLI::App& app) {
                   "Adapted panorama: .png, .jpg, .webp, .tif or .exr (linear float); PNG and TIFF "
                   "are 16-bit when the input has more than 8 bits per channel (one input; a batch "
                   "uses --output-dir)");
-  cmd->add_option("--output-dir", args->batch.output_dir,
-                  "Batch: write every output into this existing folder, named by --name");
-  cmd->add_option("--name", args->batch.name_template,
-                  "Batch: output name template with {stem} (input name without extension), {ext} "
-                  "(the input's format; exr for .hdr), {shift_mm} (signed) and {eye_mm}; default "
-                  "{stem}_eye{eye_mm}mm.{ext} with heights, else {stem}_shift{shift_mm}mm.{ext}");
-  cmd->add_flag("--recursive", args->batch.recursive,
-                "Batch: also take the panoramas in the subfolders of folder inputs");
-  cmd->add_flag("--force", args->batch.force,
-                "Batch: redo outputs that are already done (by default an output newer than its "
-                "input whose EyeLevel XMP records the same shift, method and stereo layout is "
-                "skipped)");
-  cmd->add_flag("--json", args->json,
-                "Batch: print the report as JSON on stdout (done, skipped, failed, seconds, and "
-                "per file: input, output, status, error, seconds, hole_fraction)");
+  AddBatchOptions(cmd, args->batch,
+                  "output name template with {stem} (input name without extension), {ext} (the "
+                  "input's format; exr for .hdr), {shift_mm} (signed) and {eye_mm}; default "
+                  "{stem}_eye{eye_mm}mm.{ext} with heights, else {stem}_shift{shift_mm}mm.{ext}",
+                  "also take the panoramas in the subfolders of folder inputs",
+                  "redo outputs that are already done (by default an output newer than its input "
+                  "whose EyeLevel XMP records the same shift, method, stereo and cubemap layout "
+                  "is skipped)");
   cmd->add_option("--shift-m", args->shift_m,
                   "Vertical eye shift DY in metres, positive = eye moves up");
   cmd->add_option("--capture-height-m", args->capture_height_m,
@@ -137,6 +127,7 @@ void RegisterAdaptCommand(CLI::App& app) {
   cmd->add_option("--jpeg-quality", o.jpeg_quality, "JPEG and WebP quality 1-100")
       ->capture_default_str();
   AddStereoOptions(cmd, args->stereo);
+  AddCubemapOptions(cmd, args->cubemap);
   cmd->add_option("--inspect-out", o.inspect_out,
                   "Also write a PNG contact sheet of what the run saw and made, in the frame of "
                   "the shift (levelled when the capture was), 2 tiles per row: input | depth "
@@ -162,31 +153,19 @@ void RegisterAdaptCommand(CLI::App& app) {
     }
     if (!args->stereo.layout.empty()) opt.stereo = ParseStereoLayout(args->stereo.layout);
     opt.ipd_m = args->stereo.ipd_mm / 1000.0;
+    if (!args->cubemap.layout.empty()) opt.cubemap = ParseCubemapLayout(args->cubemap.layout);
+    opt.face_size = args->cubemap.face_size;
     opt.perspectives.clear();
     for (const std::string& text : args->perspectives) {
       opt.perspectives.push_back(PerspectiveCamera::Parse(text));
     }
-    const bool batch = !args->batch.output_dir.empty() || args->inputs.size() > 1 ||
-                       std::filesystem::is_directory(args->inputs.front());
-    if (batch) {
-      if (!opt.output.empty()) {
-        throw Error("-o names one output; for several inputs or a folder use --output-dir");
-      }
-      args->batch.inputs = args->inputs;
-      const BatchReport report = RunAdaptBatch(opt, args->batch);
-      spdlog::info("batch: {} done, {} skipped (already done), {} failed, in {:.1f} s", report.done,
-                   report.skipped, report.failed, report.seconds);
-      if (args->json) std::printf("%s\n", BatchReportJson(report).dump(2).c_str());
-      if (report.failed > 0) {
-        throw Error(std::to_string(report.failed) + " of " + std::to_string(report.items.size()) +
-                    " panoramas failed (listed above)");
-      }
+    if (IsBatch(args->batch, args->inputs)) {
+      RefuseSingleOutput(opt.output);
+      args->batch.options.inputs = args->inputs;
+      FinishBatch(RunAdaptBatch(opt, args->batch.options), args->batch, "panoramas");
       return;
     }
-    if (args->json || args->batch.recursive || args->batch.force ||
-        !args->batch.name_template.empty()) {
-      throw Error("--json, --recursive, --force and --name belong to a batch (--output-dir)");
-    }
+    RefuseBatchOptions(args->batch);
     opt.input = args->inputs.front();
     const AdaptReport report = RunAdapt(opt);
     spdlog::info("adapted {} for a shift of {:+.3f} m in {:.2f} s ({:.2f}% disoccluded)",

@@ -71,5 +71,93 @@ TEST_F(CliTest, BatchOptionsNeedABatchAndABatchNeedsAFolder) {
                    "a batch estimates depth");
 }
 
+// The JSON report at the end of a batch's output.
+nlohmann::json JsonReport(const RunResult& r) {
+  const size_t brace = r.output.find("{\n");
+  EXPECT_NE(brace, std::string::npos) << r.output;
+  if (brace == std::string::npos) return {};
+  return nlohmann::json::parse(r.output.substr(brace, r.output.rfind('}') - brace + 1));
+}
+
+TEST_F(CliTest, EstimateBatchLoadsTheNetworkOnceAndNamesEveryOutput) {
+  fs::create_directories(Path("in"));
+  fs::create_directories(Path("out"));
+  fs::copy_file(Path("pano.png"), Path("in/a.png"));
+  fs::copy_file(Path("pano.png"), Path("in/b.png"));
+  WriteColor(Path("in/c.png"), {ImageF(90, 64, 3, 0.4f), ColorEncoding::kSrgb});  // Not 2:1.
+  const std::string args = "estimate " + Path("in") + " --output-dir " + Path("out") +
+                           " --labels-out '{stem}_labels.png' --json -q";
+  const RunResult r = RunEyelevel(args);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("c.png: panorama is 90x64, not 2:1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("eyelevel: error: 1 of 3 panoramas failed"), std::string::npos)
+      << r.output;
+  const nlohmann::json report = JsonReport(r);
+  EXPECT_EQ(report["done"], 2);
+  EXPECT_EQ(report["failed"], 1);
+  for (const std::string stem : {"a", "b"}) {
+    const DepthMap depth = ReadDepth(Path("out/" + stem + "_depth.exr"));
+    EXPECT_EQ(depth.width(), 128);
+    EXPECT_EQ(ReadMask(Path("out/" + stem + "_labels.png")).width(), 128);
+  }
+  EXPECT_FALSE(fs::exists(Path("out/c_depth.exr")));
+  // Again: the two done are skipped; with --force they are redone.
+  EXPECT_EQ(JsonReport(RunEyelevel(args))["skipped"], 2);
+  EXPECT_EQ(JsonReport(RunEyelevel(args + " --force"))["done"], 2);
+  // Side outputs of a batch are name templates; one naming the same file for all is refused.
+  const RunResult same = RunEyelevel("estimate " + Path("in/a.png") + " " + Path("in/b.png") +
+                                     " --output-dir " + Path("out") + " --name d.exr -q");
+  EXPECT_EQ(same.exit_code, 1);
+  EXPECT_NE(same.output.find("also the output of"), std::string::npos) << same.output;
+}
+
+TEST_F(CliTest, LdiBuildAndExportBatchesChain) {
+  fs::create_directories(Path("in"));
+  fs::create_directories(Path("ldis"));
+  fs::create_directories(Path("scenes"));
+  for (const std::string stem : {"a", "b", "c"}) {
+    fs::copy_file(Path("pano.png"), Path("in/" + stem + ".png"));
+    if (stem != "b") fs::copy_file(Path("depth.exr"), Path("in/" + stem + "_depth.exr"));
+  }
+  // b has no depth file: it fails, the others are built.
+  const std::string build = "ldi build " + Path("in") + " --depth '" + Path("in") +
+                            "/{stem}_depth.exr' --inpaint diffusion --capture-height-m 1.4 "
+                            "--output-dir " +
+                            Path("ldis") + " --json -q";
+  const RunResult built = RunEyelevel(build);
+  EXPECT_EQ(built.exit_code, 1) << built.output;
+  EXPECT_NE(built.output.find("b_depth.exr"), std::string::npos) << built.output;
+  EXPECT_EQ(JsonReport(built)["done"], 2);
+  EXPECT_TRUE(fs::exists(Path("ldis/a.ldi/manifest.json")));
+  EXPECT_TRUE(fs::exists(Path("ldis/c.ldi/manifest.json")));
+  EXPECT_FALSE(fs::exists(Path("ldis/b.ldi")));
+  // The depth maps beside the panoramas are their inputs, not panoramas of the batch.
+  EXPECT_EQ(JsonReport(built)["items"].size(), 3u);
+  EXPECT_EQ(JsonReport(RunEyelevel(build))["skipped"], 2);
+
+  // Export every LDI folder in ldis/ into scenes/.
+  const std::string exported =
+      "export " + Path("ldis") + " --output-dir " + Path("scenes") + " --json -q";
+  const RunResult e = RunEyelevel(exported);
+  EXPECT_EQ(e.exit_code, 0) << e.output;
+  EXPECT_EQ(JsonReport(e)["done"], 2);
+  for (const std::string stem : {"a", "c"}) {
+    EXPECT_GT(fs::file_size(Path("scenes/" + stem + ".glb")), 1000u);
+    EXPECT_TRUE(fs::exists(Path("scenes/" + stem + ".json")));
+  }
+  EXPECT_EQ(JsonReport(RunEyelevel(exported))["skipped"], 2);
+  // A depth template without {stem} would read one file for every panorama: refused at once.
+  const RunResult one =
+      RunEyelevel("ldi build " + Path("in/a.png") + " " + Path("in/c.png") + " --depth " +
+                  Path("depth.exr") + " --output-dir " + Path("ldis") + " --force -q");
+  EXPECT_EQ(one.exit_code, 1);
+  EXPECT_NE(one.output.find("give a path with {stem}"), std::string::npos) << one.output;
+  EXPECT_EQ(CountLines(one.output), 1) << one.output;
+  // An export of a folder with no LDI says so.
+  const RunResult none = RunEyelevel("export " + Path("in") + " --output-dir " + Path("scenes"));
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_NE(none.output.find("no LDI folder"), std::string::npos) << none.output;
+}
+
 }  // namespace
 }  // namespace eyelevel

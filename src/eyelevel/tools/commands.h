@@ -2,12 +2,15 @@
 // the callback that fills the library's options struct and runs it; the CLI holds no logic.
 #pragma once
 
+#include <filesystem>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "eyelevel/export/ldi_mesh.h"
 #include "eyelevel/ldi/builder.h"
+#include "eyelevel/pipeline/batch.h"
 
 namespace eyelevel {
 
@@ -31,6 +34,33 @@ struct StereoArgs {
 };
 // Adds --stereo and --ipd-mm to `cmd`.
 void AddStereoOptions(CLI::App* cmd, StereoArgs& args);
+
+// The cubemap output options shared by `adapt` and `ldi render`, as given.
+struct CubemapArgs {
+  std::string layout;  // Empty = equirect.
+  int face_size = 0;   // 0 = a quarter of the panorama's width.
+};
+// Adds --cubemap and --face-size to `cmd`.
+void AddCubemapOptions(CLI::App* cmd, CubemapArgs& args);
+
+// The batch options shared by `adapt`, `estimate`, `ldi build` and `export`, as given.
+struct BatchArgs {
+  BatchOptions options;  // The command fills in the inputs.
+  bool json = false;
+};
+// Adds --output-dir, --name (its help says `name_help`), --recursive (`recursive_help`), --force
+// (`force_help`: what counts as done) and --json to `cmd`.
+void AddBatchOptions(CLI::App* cmd, BatchArgs& args, const std::string& name_help,
+                     const std::string& recursive_help, const std::string& force_help);
+// Whether a command line asks for a batch: --output-dir, several inputs or a folder.
+bool IsBatch(const BatchArgs& args, const std::vector<std::filesystem::path>& inputs);
+// Throws Error when a single run is given a batch-only option.
+void RefuseBatchOptions(const BatchArgs& args);
+// Throws Error when a batch is given a single-run output path (-o).
+void RefuseSingleOutput(const std::filesystem::path& output);
+// Logs the summary of `report`, prints it as JSON with --json, and throws Error when any item
+// failed ("N of M <noun> failed (listed above)"), so the command exits with 1.
+void FinishBatch(const BatchReport& report, const BatchArgs& args, const std::string& noun);
 
 // Adds the glTF mesh options shared by `export` and `adapt --export-glb` to `cmd`.
 void AddGltfMeshOptions(CLI::App* cmd, LdiMeshOptions& mesh);

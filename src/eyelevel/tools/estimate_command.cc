@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "eyelevel/depth/estimator.h"
 #include "eyelevel/image/io.h"
@@ -19,12 +21,16 @@ namespace eyelevel {
 namespace {
 
 struct EstimateArgs {
+  std::vector<std::filesystem::path> inputs;
   std::string input, output, labels_out, boundary_out, models, weights;
   bool no_snap = false;
   std::optional<double> capture_height_m;
+  BatchArgs batch;
 };
 
-void RunEstimate(const EstimateArgs& a) {
+// Estimates one panorama (a.input) into a.output and the other outputs a asks for, with
+// `network` when it is loaded already (a batch), else with the one a names.
+void RunEstimate(const EstimateArgs& a, std::shared_ptr<const DepthNetwork> network = nullptr) {
   ScopedTimer total("estimate");
   CheckInputFile(a.input, "input panorama");
   if (LowerExtension(a.output) != ".exr") {
@@ -48,7 +54,7 @@ void RunEstimate(const EstimateArgs& a) {
     throw Error(a.input + ": panorama is " + std::to_string(w) + "x" + std::to_string(h) +
                 ", not 2:1 (an equirectangular 360 image is twice as wide as it is high)");
   }
-  const std::shared_ptr<const DepthNetwork> network = LoadDepthNetwork(a.weights, a.models);
+  if (!network) network = LoadDepthNetwork(a.weights, a.models);
   DepthEstimateOptions options;
   options.capture_height_m = a.capture_height_m;
   options.snap_boundaries = !a.no_snap;
@@ -90,6 +96,58 @@ void RunEstimate(const EstimateArgs& a) {
                a.output);
 }
 
+// `estimate` of many panoramas: the network loads once; the depth is named by --name and the
+// labels and boundary maps by the --labels-out and --boundary-out templates, all in the output
+// folder.
+void RunEstimateBatch(EstimateArgs& a) {
+  RefuseSingleOutput(a.output);
+  BatchOptions& batch = a.batch.options;
+  batch.inputs = a.inputs;
+  batch.Check();
+  const std::vector<std::filesystem::path> files = ExpandBatchInputs(batch.inputs, batch.recursive);
+  const BatchNameFields fields;
+  const std::string name_template =
+      batch.name_template.empty() ? "{stem}_depth.exr" : batch.name_template;
+  std::shared_ptr<const DepthNetwork> network;
+  // The side outputs of one item, from their templates.
+  auto side_outputs = [&](const BatchItem& item) {
+    EstimateArgs one = a;
+    one.input = item.input.string();
+    one.output = item.output.string();
+    if (!a.labels_out.empty()) {
+      one.labels_out =
+          (batch.output_dir / BatchOutputName(item.input, a.labels_out, fields)).string();
+    }
+    if (!a.boundary_out.empty()) {
+      one.boundary_out =
+          (batch.output_dir / BatchOutputName(item.input, a.boundary_out, fields)).string();
+    }
+    return one;
+  };
+  BatchJob job;
+  job.already_done = [&](const BatchItem& item) {
+    const EstimateArgs one = side_outputs(item);
+    std::vector<std::filesystem::path> outputs = {one.output};
+    if (!one.labels_out.empty()) outputs.emplace_back(one.labels_out);
+    if (!one.boundary_out.empty()) outputs.emplace_back(one.boundary_out);
+    std::error_code ec;
+    for (const auto& output : outputs) {
+      if (!std::filesystem::is_regular_file(output, ec)) return false;
+    }
+    return OutputsNewerThan(item.input, outputs);
+  };
+  job.run = [&](BatchItem& item, const AdaptStageCallback& on_stage) {
+    const EstimateArgs one = side_outputs(item);
+    if (!network) {
+      on_stage("load the network", 0.1);
+      network = LoadDepthNetwork(a.weights, a.models);
+    }
+    on_stage("estimate", 0.2);
+    RunEstimate(one, network);
+  };
+  FinishBatch(RunBatch(files, batch, name_template, fields, job), a.batch, "panoramas");
+}
+
 }  // namespace
 
 void RegisterEstimateCommand(CLI::App& app) {
@@ -99,16 +157,27 @@ void RegisterEstimateCommand(CLI::App& app) {
       "Estimate radial depth (metres) and semantic labels of a panorama with the multitask "
       "network (equirect + cubemap branches), upsampled edge-aware to the input size.\n"
       "Example: eyelevel estimate pano.jpg -o depth.exr --labels-out labels.png "
-      "--capture-height-m 1.40");
-  cmd->add_option("input", a->input, "Equirect panorama (2:1): PNG, JPEG, WebP, TIFF, EXR or HDR")
+      "--capture-height-m 1.40\n"
+      "Many panoramas: eyelevel estimate a.jpg photos/ --output-dir depths/ --labels-out "
+      "'{stem}_labels.png' (the network loads once; exit code 1 when any failed)");
+  cmd->add_option("input", a->inputs,
+                  "Equirect panorama (2:1): PNG, JPEG, WebP, TIFF, EXR or HDR; with --output-dir "
+                  "any number of panoramas and folders")
       ->required();
-  cmd->add_option("-o,--output", a->output, "Depth map to write (float EXR, radial metres)")
-      ->required();
+  cmd->add_option("-o,--output", a->output,
+                  "Depth map to write (float EXR, radial metres; one input)");
   cmd->add_option("--labels-out", a->labels_out,
-                  "Also write the semantic labels (uint8 PNG, DESIGN.md classes)");
+                  "Also write the semantic labels (uint8 PNG, DESIGN.md classes); in a batch a "
+                  "name template like --name, e.g. {stem}_labels.png");
   cmd->add_option("--boundary-out", a->boundary_out,
                   "Also write the occlusion-boundary probability (8-bit grey PNG, 255 = 1; "
-                  "network v2 only)");
+                  "network v2 only); in a batch a name template like --name");
+  AddBatchOptions(cmd, a->batch,
+                  "depth file name template with {stem} (input name without extension); default "
+                  "{stem}_depth.exr",
+                  "also take the panoramas in the subfolders of folder inputs",
+                  "redo outputs that are already done (by default a panorama whose outputs all "
+                  "exist and are newer than it is skipped)");
   cmd->add_flag("--no-snap", a->no_snap,
                 "Network v2: keep the network's depth at its boundaries as it is, instead of "
                 "snapping each blurred edge to a step on the image's edge");
@@ -119,7 +188,13 @@ void RegisterEstimateCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--models", a->models, "Folder with depth_net.pt (default: the shipped models/)");
   cmd->add_option("--weights", a->weights, "A depth network weight file (overrides --models)");
-  cmd->callback([a] { RunEstimate(*a); });
+  cmd->callback([a] {
+    if (IsBatch(a->batch, a->inputs)) return RunEstimateBatch(*a);
+    RefuseBatchOptions(a->batch);
+    if (a->output.empty()) throw Error("no output depth map given (-o)");
+    a->input = a->inputs.front().string();
+    RunEstimate(*a);
+  });
 }
 
 }  // namespace eyelevel

@@ -1,11 +1,14 @@
 // `eyelevel export`: an LDI folder as a glTF 2.0 binary + manifest for the web / VR viewer.
 
+#include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "eyelevel/export/gltf_export.h"
 #include "eyelevel/export/texture.h"
 #include "eyelevel/tools/commands.h"
+#include "eyelevel/util/error.h"
 #include "eyelevel/util/log.h"
 
 namespace eyelevel {
@@ -37,25 +40,66 @@ void AddGltfMeshOptions(CLI::App* cmd, LdiMeshOptions& mesh) {
 }
 
 void RegisterExportCommand(CLI::App& app) {
-  auto ldi = std::make_shared<std::string>();
+  auto ldis = std::make_shared<std::vector<std::filesystem::path>>();
   auto options = std::make_shared<GltfExportOptions>();
   auto height = std::make_shared<std::optional<double>>();
+  auto batch = std::make_shared<BatchArgs>();
   CLI::App* cmd = app.add_subcommand(
       "export",
       "Export an LDI (from `eyelevel ldi build` or `adapt --ldi-out`) as a glTF 2.0 binary for "
       "the web / VR viewer: +Y up, metres, origin on the floor below the camera, one textured "
       "unlit mesh per layer (mipmapped JPEG or PNG textures, at most --max-texture texels a "
       "side); a manifest NAME.json is written beside NAME.glb.\n"
-      "Example: eyelevel export room.ldi -o scenes/room.glb && eyelevel serve scenes");
-  cmd->add_option("ldi", *ldi, "LDI folder")->required()->check(CLI::ExistingDirectory);
-  cmd->add_option("-o,--output", options->output, "Output .glb (the manifest goes beside it)")
-      ->required();
+      "Example: eyelevel export room.ldi -o scenes/room.glb && eyelevel serve scenes\n"
+      "Many LDIs: eyelevel export ldis/ --output-dir scenes/ (every LDI folder in ldis/)");
+  cmd->add_option("ldi", *ldis,
+                  "LDI folder; with --output-dir any number of LDI folders and folders holding "
+                  "them")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("-o,--output", options->output,
+                  "Output .glb (the manifest goes beside it; one LDI)");
   cmd->add_option("--capture-height-m", *height,
                   "Camera height above the floor in metres (default: the one stored in the LDI)");
   AddGltfMeshOptions(cmd, options->mesh);
-  cmd->callback([ldi, options, height] {
+  AddBatchOptions(cmd, *batch,
+                  "glb name template with {stem} (the LDI folder's name without extension); "
+                  "default {stem}.glb",
+                  "also look for LDI folders deeper in the subfolders of folder inputs",
+                  "redo exports that are already done (by default a glb and manifest newer "
+                  "than the LDI's manifest are skipped)");
+  cmd->callback([ldis, options, height, batch] {
     options->capture_height_m = *height;
-    const GltfExportReport r = ExportLdiFolderGltf(*ldi, *options);
+    if (IsBatch(*batch, *ldis)) {
+      RefuseSingleOutput(options->output);
+      BatchOptions& b = batch->options;
+      b.inputs = *ldis;
+      b.Check();
+      const std::vector<std::filesystem::path> folders = ExpandLdiInputs(b.inputs, b.recursive);
+      BatchJob job;
+      job.already_done = [](const BatchItem& item) {
+        const std::vector<std::filesystem::path> outputs = {item.output,
+                                                            SceneManifestPath(item.output)};
+        std::error_code ec;
+        for (const auto& output : outputs) {
+          if (!std::filesystem::is_regular_file(output, ec)) return false;
+        }
+        return OutputsNewerThan(item.input / "manifest.json", outputs);
+      };
+      job.run = [&](BatchItem& item, const AdaptStageCallback& on_stage) {
+        GltfExportOptions one = *options;
+        one.output = item.output;
+        on_stage("export", 0.1);
+        ExportLdiFolderGltf(item.input, one);
+      };
+      FinishBatch(RunBatch(folders, b, b.name_template.empty() ? "{stem}.glb" : b.name_template,
+                           BatchNameFields{}, job),
+                  *batch, "LDIs");
+      return;
+    }
+    RefuseBatchOptions(*batch);
+    if (options->output.empty()) throw Error("no output .glb given (-o)");
+    const GltfExportReport r = ExportLdiFolderGltf(ldis->front(), *options);
     std::string per_layer;
     for (int64_t t : r.triangles_per_layer) {
       per_layer += (per_layer.empty() ? "" : " + ") + std::to_string(t);

@@ -1,11 +1,14 @@
+#include <filesystem>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "eyelevel/pipeline/ldi_pipeline.h"
 #include "eyelevel/tools/commands.h"
 #include "eyelevel/tools/parse.h"
+#include "eyelevel/util/error.h"
 #include "eyelevel/util/log.h"
 
 namespace eyelevel {
@@ -13,10 +16,80 @@ namespace {
 
 struct LdiBuildArgs {
   LdiBuildRunOptions options;
+  std::vector<std::filesystem::path> inputs;
   std::string depth_units = "mm";
   std::optional<double> depth_scale;
   std::string inpaint = "learned";
+  BatchArgs batch;
 };
+
+// `ldi build` of many panoramas: the inpainter loads once; --depth, --labels and --boundary are
+// path templates with {stem}; each LDI folder is named by --name in the output folder.
+void RunLdiBuildBatch(LdiBuildArgs& args) {
+  const LdiBuildRunOptions& opt = args.options;
+  RefuseSingleOutput(opt.output);
+  if (!opt.edges_out.empty()) throw Error("--edges-out takes one panorama, not a batch");
+  BatchOptions& batch = args.batch.options;
+  batch.inputs = args.inputs;
+  batch.Check();
+  std::vector<std::filesystem::path> files = ExpandBatchInputs(batch.inputs, batch.recursive);
+  // The item's own options, with its per-file inputs filled in.
+  auto options_of = [&](const BatchItem& item) {
+    LdiBuildRunOptions one = opt;
+    one.input = item.input;
+    one.output = item.output;
+    one.depth = BatchInputPath(item.input, opt.depth.string(), "--depth");
+    if (!opt.labels.empty())
+      one.labels = BatchInputPath(item.input, opt.labels.string(), "--labels");
+    if (!opt.boundary.empty()) {
+      one.boundary = BatchInputPath(item.input, opt.boundary.string(), "--boundary");
+    }
+    return one;
+  };
+  options_of(BatchItem{});  // A template without {stem} fails the whole batch, before any work.
+  // A folder's depth maps, labels and boundary maps that belong to one of its panoramas are
+  // that panorama's inputs, not panoramas of the batch.
+  std::set<std::filesystem::path> side_inputs;
+  for (const std::filesystem::path& file : files) {
+    BatchItem item;
+    item.input = file;
+    const LdiBuildRunOptions one = options_of(item);
+    for (const std::filesystem::path& side : {one.depth, one.labels, one.boundary}) {
+      if (!side.empty()) side_inputs.insert(std::filesystem::absolute(side).lexically_normal());
+    }
+  }
+  std::erase_if(files, [&](const std::filesystem::path& file) {
+    return side_inputs.contains(std::filesystem::absolute(file).lexically_normal());
+  });
+  if (files.empty()) throw Error("no panorama found in the inputs (only their depth maps)");
+  std::unique_ptr<Inpainter> inpainter;
+  BatchJob job;
+  job.already_done = [&](const BatchItem& item) {
+    const LdiBuildRunOptions one = options_of(item);
+    const std::filesystem::path manifest = item.output / "manifest.json";
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(manifest, ec)) return false;
+    for (const std::filesystem::path& in : {one.input, one.depth, one.labels, one.boundary}) {
+      if (!in.empty() && !OutputsNewerThan(in, {manifest})) return false;
+    }
+    return true;
+  };
+  job.run = [&](BatchItem& item, const AdaptStageCallback& on_stage) {
+    const LdiBuildRunOptions one = options_of(item);
+    if (!inpainter) {
+      on_stage("load the inpainter", 0.05);
+      InpainterOptions inpainter_options;
+      inpainter_options.models_dir = opt.models_dir;
+      inpainter = MakeInpainter(opt.inpainter, inpainter_options);
+    }
+    on_stage("build LDI", 0.1);
+    RunLdiBuild(one, inpainter.get());
+  };
+  FinishBatch(
+      RunBatch(files, batch, batch.name_template.empty() ? "{stem}.ldi" : batch.name_template,
+               BatchNameFields{}, job),
+      args.batch, "panoramas");
+}
 
 struct LdiRenderArgs {
   LdiRenderRunOptions options;
@@ -25,6 +98,7 @@ struct LdiRenderArgs {
   std::string size;
   std::vector<std::string> perspectives;
   StereoArgs stereo;
+  CubemapArgs cubemap;
 };
 
 // Options shared by `adapt` and `ldi build` that shape the LDI.
@@ -48,10 +122,18 @@ void RegisterLdiBuild(CLI::App* ldi) {
       "Build the layered depth image of a panorama (hidden layers inpainted behind depth "
       "edges) and save it as a folder.\n"
       "Example: eyelevel ldi build pano.png --depth depth.exr --capture-height-m 1.4 -o "
-      "scene.ldi");
+      "scene.ldi\n"
+      "Many panoramas: eyelevel ldi build photos/ --depth 'depths/{stem}_depth.exr' "
+      "--output-dir ldis/ (as `estimate photos/ --output-dir depths/` names them)");
   LdiBuildRunOptions& o = args->options;
-  cmd->add_option("input", o.input, "Equirect panorama (2:1)")->required();
-  cmd->add_option("--depth", o.depth, "Radial depth map (EXR metres or 16-bit PNG)")->required();
+  cmd->add_option("input", args->inputs,
+                  "Equirect panorama (2:1); with --output-dir any number of panoramas and folders")
+      ->required();
+  cmd->add_option("--depth", o.depth,
+                  "Radial depth map (EXR metres or 16-bit PNG); in a batch a path template with "
+                  "{stem} (the panorama's name without extension), e.g. depths/{stem}_depth.exr; "
+                  "--labels and --boundary likewise")
+      ->required();
   cmd->add_option("--depth-units", args->depth_units,
                   "Units of integer depth files: mm (default), stanford (1/512 m) or m")
       ->check(CLI::IsMember({"mm", "stanford", "m"}));
@@ -76,12 +158,22 @@ void RegisterLdiBuild(CLI::App* ldi) {
   cmd->add_option("--edges-out", o.edges_out,
                   "Also write a PNG of the depth edges (255 foreground side, 128 background "
                   "side) and of where hidden samples were added (64)");
-  cmd->add_option("-o,--output", o.output, "LDI folder to write (e.g. scene.ldi)")->required();
+  cmd->add_option("-o,--output", o.output, "LDI folder to write (e.g. scene.ldi; one input)");
+  AddBatchOptions(cmd, args->batch,
+                  "LDI folder name template with {stem} (input name without extension); default "
+                  "{stem}.ldi",
+                  "also take the panoramas in the subfolders of folder inputs",
+                  "redo LDIs that are already done (by default an LDI whose manifest is newer "
+                  "than its panorama, depth, labels and boundary map is skipped)");
   cmd->callback([args] {
     LdiBuildRunOptions& opt = args->options;
     opt.depth_read.units = ParseDepthUnits(args->depth_units);
     opt.depth_read.scale = args->depth_scale;
     opt.inpainter = ParseInpainterKind(args->inpaint);
+    if (IsBatch(args->batch, args->inputs)) return RunLdiBuildBatch(*args);
+    RefuseBatchOptions(args->batch);
+    if (opt.output.empty()) throw Error("no output LDI folder given (-o)");
+    opt.input = args->inputs.front();
     const LdiBuildReport r = RunLdiBuild(opt);
     spdlog::info(
         "built {}: {} layers, {} samples ({} hidden) from {} depth edges in {:.2f} s "
@@ -126,10 +218,13 @@ void RegisterLdiRender(CLI::App* ldi) {
   cmd->add_option("--jpeg-quality", o.views.jpeg_quality, "JPEG quality 1-100")
       ->capture_default_str();
   AddStereoOptions(cmd, args->stereo);
+  AddCubemapOptions(cmd, args->cubemap);
   cmd->callback([args] {
     LdiRenderRunOptions& opt = args->options;
     if (!args->stereo.layout.empty()) opt.views.stereo = ParseStereoLayout(args->stereo.layout);
     opt.views.ipd_m = args->stereo.ipd_mm / 1000.0;
+    if (!args->cubemap.layout.empty()) opt.views.cubemap = ParseCubemapLayout(args->cubemap.layout);
+    opt.views.face_size = args->cubemap.face_size;
     if (!args->sweep.empty()) {
       opt.sweep = EyeHeightSweep::Parse(args->sweep);
       opt.sweep_dir = args->output;
@@ -174,15 +269,34 @@ void AddStereoOptions(CLI::App* cmd, StereoArgs& args) {
                       "Write omnidirectional stereo (ODS) instead of a mono panorama: both eyes "
                       "on a horizontal viewing circle, the separation faded out between 60 and "
                       "80 degrees of latitude so nothing tears at the poles; top-bottom (left "
-                      "eye on top, W x 2H) or side-by-side (left eye on the left, 2W x H). "
-                      "--size, --hole-mask-out and --depth-out apply per eye, packed the same "
-                      "way; the file gets eyelevel:StereoLayout XMP and no GPano (which would "
-                      "show both eyes on one sphere)")
-          ->check(CLI::IsMember({"top-bottom", "side-by-side"}));
+                      "eye on top, W x 2H) or side-by-side (left eye on the left, 2W x H), "
+                      "with eyelevel:StereoLayout XMP and no GPano (which would show both eyes "
+                      "on one sphere); or vr-photo, a Google VR photo JPEG (Cardboard Camera "
+                      "format: the left eye with GPano, the right eye's JPEG in GImage:Data of "
+                      "its extended XMP). --size applies per eye; --hole-mask-out and --depth-out "
+                      "are packed the same way (top-bottom for vr-photo)")
+          ->check(CLI::IsMember({"top-bottom", "side-by-side", "vr-photo"}));
   cmd->add_option("--ipd-mm", args.ipd_mm,
                   "Interpupillary distance of --stereo in millimetres (1-500)")
       ->capture_default_str()
       ->needs(stereo);
+}
+
+void AddCubemapOptions(CLI::App* cmd, CubemapArgs& args) {
+  CLI::Option* cubemap =
+      cmd->add_option(
+             "--cubemap", args.layout,
+             "Write a cubemap instead of an equirect panorama, resampled bilinearly from "
+             "the render: c3x2 (one 3N x 2N image, faces r l u / d f b in ffmpeg's v360 "
+             "layout and orientation) or faces (six N x N files STEM_r.EXT ... STEM_b.EXT: "
+             "right, left, up, down, front, back). --hole-mask-out and --depth-out "
+             "follow the same layout; --perspective views are unchanged; the files get "
+             "eyelevel:CubemapLayout XMP and no GPano")
+          ->check(CLI::IsMember({"c3x2", "faces"}));
+  cmd->add_option("--face-size", args.face_size,
+                  "Cubemap face size N in pixels (default: a quarter of the panorama's width, "
+                  "its resolution at the equator)")
+      ->needs(cubemap);
 }
 
 }  // namespace eyelevel

@@ -159,7 +159,7 @@ void RegisterAdaptCommand(CLI::App& app) {
     for (const std::string& text : args->perspectives) {
       opt.perspectives.push_back(PerspectiveCamera::Parse(text));
     }
-    if (IsBatch(args->batch, args->inputs)) {
+    if (IsBatch(args->batch, args->inputs, opt.output)) {
       RefuseSingleOutput(opt.output);
       args->batch.options.inputs = args->inputs;
       FinishBatch(RunAdaptBatch(opt, args->batch.options), args->batch, "panoramas");

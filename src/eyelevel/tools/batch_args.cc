@@ -24,10 +24,12 @@ void AddBatchOptions(CLI::App* cmd, BatchArgs& args, const std::string& name_hel
                 "per file: input, output, status, error, seconds; adapt adds hole_fraction)");
 }
 
-bool IsBatch(const BatchArgs& args, const std::vector<std::filesystem::path>& inputs) {
+bool IsBatch(const BatchArgs& args, const std::vector<std::filesystem::path>& inputs,
+             const std::filesystem::path& output) {
   std::error_code ec;
   return !args.options.output_dir.empty() || inputs.size() > 1 ||
-         (inputs.size() == 1 && std::filesystem::is_directory(inputs.front(), ec) &&
+         (inputs.size() == 1 && output.empty() &&
+          std::filesystem::is_directory(inputs.front(), ec) &&
           !std::filesystem::exists(inputs.front() / "manifest.json", ec));
 }
 

@@ -52,8 +52,10 @@ struct BatchArgs {
 // (`force_help`: what counts as done) and --json to `cmd`.
 void AddBatchOptions(CLI::App* cmd, BatchArgs& args, const std::string& name_help,
                      const std::string& recursive_help, const std::string& force_help);
-// Whether a command line asks for a batch: --output-dir, several inputs or a folder.
-bool IsBatch(const BatchArgs& args, const std::vector<std::filesystem::path>& inputs);
+// Whether a command line asks for a batch: --output-dir, several inputs, or a folder (other than
+// an LDI) with no -o (`output`, empty when not given).
+bool IsBatch(const BatchArgs& args, const std::vector<std::filesystem::path>& inputs,
+             const std::filesystem::path& output);
 // Throws Error when a single run is given a batch-only option.
 void RefuseBatchOptions(const BatchArgs& args);
 // Throws Error when a batch is given a single-run output path (-o).

@@ -189,7 +189,7 @@ void RegisterEstimateCommand(CLI::App& app) {
   cmd->add_option("--models", a->models, "Folder with depth_net.pt (default: the shipped models/)");
   cmd->add_option("--weights", a->weights, "A depth network weight file (overrides --models)");
   cmd->callback([a] {
-    if (IsBatch(a->batch, a->inputs)) return RunEstimateBatch(*a);
+    if (IsBatch(a->batch, a->inputs, a->output)) return RunEstimateBatch(*a);
     RefuseBatchOptions(a->batch);
     if (a->output.empty()) throw Error("no output depth map given (-o)");
     a->input = a->inputs.front().string();

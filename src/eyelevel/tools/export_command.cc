@@ -70,7 +70,7 @@ void RegisterExportCommand(CLI::App& app) {
                   "than the LDI's manifest are skipped)");
   cmd->callback([ldis, options, height, batch] {
     options->capture_height_m = *height;
-    if (IsBatch(*batch, *ldis)) {
+    if (IsBatch(*batch, *ldis, options->output)) {
       RefuseSingleOutput(options->output);
       BatchOptions& b = batch->options;
       b.inputs = *ldis;

@@ -170,7 +170,7 @@ void RegisterLdiBuild(CLI::App* ldi) {
     opt.depth_read.units = ParseDepthUnits(args->depth_units);
     opt.depth_read.scale = args->depth_scale;
     opt.inpainter = ParseInpainterKind(args->inpaint);
-    if (IsBatch(args->batch, args->inputs)) return RunLdiBuildBatch(*args);
+    if (IsBatch(args->batch, args->inputs, opt.output)) return RunLdiBuildBatch(*args);
     RefuseBatchOptions(args->batch);
     if (opt.output.empty()) throw Error("no output LDI folder given (-o)");
     opt.input = args->inputs.front();

@@ -35,6 +35,7 @@ packages=(
   chromium            # the real browser of the viewer's tests (headless, SwiftShader WebGL)
   libcpp-httplib-dev  # cpp-httplib 0.11: `eyelevel serve`, the viewer's local HTTP server (serve/)
   ffmpeg              # ffmpeg 5.1: its v360 filter is the oracle of the cubemap output tests
+  libmeshoptimizer-dev  # meshoptimizer 0.18: EXT_meshopt_compression of the exported glb geometry (export/)
 )
 
 missing=()

@@ -3,6 +3,9 @@
 // See web/README.md for the URL parameters, the study conditions and the test hooks.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+// The exported geometry is EXT_meshopt_compression by default (eyelevel export
+// --geometry-compression): lossless, decoded in WebAssembly as the glb loads.
+import { MeshoptDecoder } from 'three/examples/jsm/libs/meshopt_decoder.module.js';
 import {
   CONDITIONS,
   EYE_CM_MAX,
@@ -329,7 +332,7 @@ async function loadScene(manifestUrl) {
   const glbUrl = new URL(manifest.glb, manifestUrl).href;
   let gltf;
   try {
-    gltf = await new GLTFLoader().loadAsync(glbUrl);
+    gltf = await new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).loadAsync(glbUrl);
   } catch (error) {
     throw new Error(`scene ${glbUrl}: ${error.message || error}`);
   }

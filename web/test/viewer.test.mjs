@@ -132,14 +132,29 @@ describe('EyeLevel viewer in headless Chromium', () => {
     const messages = report.issues.messages.map((m) => `${m.code} ${m.message} ${m.pointer ?? ''}`);
     assert.equal(report.issues.numErrors, 0, messages.join('\n'));
     assert.equal(report.issues.numWarnings, 0, messages.join('\n'));
-    assert.deepEqual(report.info.extensionsUsed, ['KHR_materials_unlit']);
+    assert.deepEqual(report.info.extensionsUsed, ['KHR_materials_unlit', 'EXT_meshopt_compression']);
+    // The validator does not implement EXT_meshopt_compression (one info: UNSUPPORTED_EXTENSION)
+    // and so cannot see the compressed accessor data: the same LDI exported uncompressed is
+    // validated in full below.
+    const infos = report.issues.messages.filter((m) => m.severity === 2).map((m) => m.code);
+    assert.deepEqual(infos, ['UNSUPPORTED_EXTENSION'], messages.join('\n'));
     assert.equal(report.info.totalTriangleCount, metrics.manifest.triangles);
+    const plainGlb = path.join(tmp, 'plain.glb');
+    await eyelevel(['--quiet', 'export', ldi, '-o', plainGlb, '--geometry-compression', 'none']);
+    const plain = await validator.validateBytes(new Uint8Array(await readFile(plainGlb)), { maxIssues: 20 });
+    const plainMessages = plain.issues.messages.map((m) => `${m.code} ${m.message} ${m.pointer ?? ''}`);
+    assert.equal(plain.issues.numErrors, 0, plainMessages.join('\n'));
+    assert.equal(plain.issues.numWarnings, 0, plainMessages.join('\n'));
+    assert.equal(plain.issues.numInfos, 0, plainMessages.join('\n'));
+    assert.deepEqual(plain.info.extensionsUsed, ['KHR_materials_unlit']);
+    assert.equal(plain.info.totalTriangleCount, metrics.manifest.triangles);
     metrics.gltf_validator = {
       version: report.validatorVersion,
       errors: report.issues.numErrors,
       warnings: report.issues.numWarnings,
       infos: report.issues.numInfos,
       triangles: report.info.totalTriangleCount,
+      uncompressed: { errors: plain.issues.numErrors, warnings: plain.issues.numWarnings, infos: plain.issues.numInfos },
     };
   });
 

@@ -1,7 +1,9 @@
+# meshoptimizer (Debian libmeshoptimizer-dev): the glb's EXT_meshopt_compression geometry.
+find_package(meshoptimizer REQUIRED)
 eyelevel_module(export
   SOURCES ldi_mesh.cc gltf_export.cc texture.cc
   DEPS eyelevel_ldi eyelevel_image nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs
-       opencv_imgproc
+       opencv_imgproc meshoptimizer::meshoptimizer
   TESTS ldi_mesh_test.cc gltf_export_test.cc texture_test.cc
   TEST_DEPS eyelevel_render)
 # tinygltf (Debian libtinygltf-dev, header-only): images are encoded by OpenCV and stored in the

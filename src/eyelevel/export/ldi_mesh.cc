@@ -438,6 +438,16 @@ class MeshBuilder {
 
 }  // namespace
 
+GeometryCompression ParseGeometryCompression(const std::string& text) {
+  if (text == "none") return GeometryCompression::kNone;
+  if (text == "meshopt") return GeometryCompression::kMeshopt;
+  throw Error("--geometry-compression must be none or meshopt (got '" + text + "')");
+}
+
+std::string GeometryCompressionName(GeometryCompression compression) {
+  return compression == GeometryCompression::kMeshopt ? "meshopt" : "none";
+}
+
 void LdiMeshOptions::Check() const {
   if (!(capture_height_m > 0.0 && capture_height_m < 100.0)) {
     throw Error("capture height must be in (0, 100) m (got " + std::to_string(capture_height_m) +

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "eyelevel/export/texture.h"
@@ -19,6 +20,16 @@
 #include "eyelevel/ldi/ldi.h"
 
 namespace eyelevel {
+
+// How the glTF export stores the mesh geometry. kMeshopt: every vertex attribute and index
+// bufferView compressed losslessly with meshoptimizer (glTF extension EXT_meshopt_compression,
+// required; float32 positions and texture coordinates are kept, so the decoded geometry is the
+// uncompressed one exactly, with triangles and vertices reordered for the vertex cache).
+enum class GeometryCompression { kNone, kMeshopt };
+
+// "none" / "meshopt"; throws Error (naming --geometry-compression) on anything else.
+GeometryCompression ParseGeometryCompression(const std::string& text);
+std::string GeometryCompressionName(GeometryCompression compression);
 
 struct LdiMeshOptions {
   double capture_height_m = 1.6;  // Camera height above the floor: the world origin's offset.
@@ -34,6 +45,8 @@ struct LdiMeshOptions {
   // The layer textures: BuildLdiMesh caps their size (texture.max_size); the glTF export encodes
   // them (texture.format, texture.jpeg_quality).
   TextureOptions texture = {};
+  // The glTF export's geometry encoding (BuildLdiMesh ignores it).
+  GeometryCompression geometry_compression = GeometryCompression::kMeshopt;
 
   // Throws Error on out-of-range values.
   void Check() const;

@@ -37,6 +37,15 @@ void AddGltfMeshOptions(CLI::App* cmd, LdiMeshOptions& mesh) {
   cmd->add_option("--texture-quality", mesh.texture.jpeg_quality,
                   "JPEG quality of the layer textures, 1-100 (--texture-format jpeg)")
       ->capture_default_str();
+  cmd->add_option_function<std::string>(
+         "--geometry-compression",
+         [&mesh](const std::string& text) {
+           mesh.geometry_compression = ParseGeometryCompression(text);
+         },
+         "Mesh geometry encoding in the glb: meshopt (default; lossless EXT_meshopt_compression "
+         "with float32 positions, decoded by the viewer, several times smaller) or none (plain "
+         "buffers, for glTF tools without the extension)")
+      ->check(CLI::IsMember({"none", "meshopt"}));
 }
 
 void RegisterExportCommand(CLI::App& app) {
